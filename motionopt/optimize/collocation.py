@@ -352,14 +352,27 @@ class MoveCollocation:
         """Index (among the points) of the last point of the move (t = T)."""
         return int(sum(self.counts[: len(SEGMENTS)])) * self.scheme.degree - 1
 
-    def references(self, q: Any, xp: Backend = NUMPY) -> list[tuple[Any, Any, Any]]:
-        """Reference ``(x, v, a)`` at every point."""
+    def reference_blocks(self, q: Any, xp: Backend = NUMPY) -> list[tuple[Any, Any, Any]]:
+        """Reference ``(x, v, a)`` of each segment, as vectors over its points.
+
+        One formula per segment, vectorised over its points: the segment's amplitude
+        and piece starts enter the expression graph once, not once per point.
+        """
         tau = self.scheme.tau
         h, x0 = self.case.displacement_m, self.case.start_position_m
+        deg = self.scheme.degree
         out = []
-        for k, i, j in self.point_layout():
-            u = (i + tau[j + 1]) / self.counts[k]
-            out.append(reference_at(self.segments[k], u, q, h, x0, xp))
+        for seg, n in zip(self.segments, self.counts, strict=True):
+            u = np.array([(i + tau[j + 1]) / n for i in range(n) for j in range(deg)])
+            out.append(reference_at(seg, ca.DM(u) if xp.name == "casadi" else u, q, h, x0,
+                                    xp))
+        return out
+
+    def references(self, q: Any, xp: Backend = NUMPY) -> list[tuple[Any, Any, Any]]:
+        """Reference ``(x, v, a)`` at every point."""
+        out = []
+        for x, v, a in self.reference_blocks(q, xp):
+            out.extend((x[m], v[m], a[m]) for m in range(x.shape[0]))
         return out
 
     # ------------------------------------------------------------------ guess
@@ -507,8 +520,7 @@ class MoveCollocation:
         q = ca.vertcat(self._t_nom * qv[0], qv[1], qv[2], qv[3], qv[4])
         scale = ca.DM(self._scale)
         x_all = ca.repmat(ca.DM(self._center), 1, npts) + ca.repmat(scale, 1, npts) * z
-        refs = self.references(q, CASADI)
-        ref_mat = ca.horzcat(*[ca.vertcat(*r) for r in refs])
+        ref_mat = ca.horzcat(*[ca.horzcat(*r).T for r in self.reference_blocks(q, CASADI)])
         times, steps = self.point_times(q, CASADI)
         h_row = ca.horzcat(*steps)
         # A zero-length segment (no cruise, no plateau) has zero-length intervals: its

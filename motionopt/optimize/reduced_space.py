@@ -7,8 +7,10 @@ family parameters and the surrogate's epigraph torques) uniquely: they are an im
 Radau integration of a stable closed loop. So instead of handing IPOPT the whole
 simultaneous NLP (states free, equations as constraints; it stalls on this model, see
 the module docs of ``collocation``), the equations are solved at each design by Newton's
-method with the exact sparse Jacobian, and the design is optimised by SLSQP with exact
-gradients from the implicit-function theorem,
+method with the exact sparse Jacobian (started as a chord iteration on the previous
+design's LU, refactorised only when a step stops contracting: one LU per design is
+the usual cost), and the design is optimised by SLSQP with exact gradients from the
+implicit-function theorem,
 
     dw/du = -(dG/dw)^-1 dG/du,     dF/du = F_u + F_w dw/du,
 
@@ -44,6 +46,12 @@ __all__ = ["ReducedSpaceSolver", "StateSolveError"]
 #: Newton tolerance on the scaled collocation residual (max norm).
 _NEWTON_TOL = 1e-9
 _NEWTON_MAX_ITER = 25
+#: Where a fresh Newton step can no longer descend, a residual below this is rounding
+#: error, not a failure (the equations' scaled terms are O(1e4) early in a solve).
+_NEWTON_FLOOR = 1e-7
+#: A chord step (an LU from an earlier point) that does not cut the residual by this
+#: factor triggers a new factorisation at the current point.
+_CHORD_RATE = 0.25
 
 
 class StateSolveError(SolverError):
@@ -57,6 +65,59 @@ class _Point:
     g: np.ndarray
     df: np.ndarray
     dg: np.ndarray
+
+
+class _BufferedFunction:
+    """A CasADi Function evaluated into preallocated arrays (no DM round trip).
+
+    Outputs are the nonzeros of each output, copied.
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        self.fun = fun
+        self._buf, self._run = fun.buffer()
+        self._args = [np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())]
+        self._res = [np.zeros(fun.nnz_out(i)) for i in range(fun.n_out())]
+        for i, a in enumerate(self._args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buf.set_res(i, memoryview(r))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        for buf, value in zip(self._args, args, strict=True):
+            buf[:] = value
+        self._run()
+        return [r.copy() for r in self._res]
+
+
+class _ColumnSplit:
+    """Split the nonzeros of a CCS Jacobian into its state columns (sparse, for the LU)
+    and its design columns (dense, for the sensitivities); both column sets ascending."""
+
+    def __init__(self, sparsity: ca.Sparsity, iu: np.ndarray, iw: np.ndarray) -> None:
+        colind, rows = (np.asarray(v, dtype=np.int64) for v in sparsity.get_ccs())
+        self.shape = (sparsity.size1(), sparsity.size2())
+        col_of = np.repeat(np.arange(self.shape[1]), np.diff(colind))
+        self._w = np.isin(col_of, iw)
+        self._w_rows = rows[self._w]
+        self._w_ptr = np.concatenate([[0], np.cumsum(np.diff(colind)[iw])])
+        self._nw = len(iw)
+        u_mask = np.isin(col_of, iu)
+        self._u_idx = np.flatnonzero(u_mask)
+        self._u_rows = rows[u_mask]
+        self._u_cols = np.searchsorted(iu, col_of[u_mask])
+        self._nu = len(iu)
+
+    def states(self, nz: np.ndarray) -> sp.csc_matrix:
+        """The state columns as a CSC matrix."""
+        return sp.csc_matrix((nz[self._w], self._w_rows, self._w_ptr),
+                             shape=(self.shape[0], self._nw))
+
+    def design(self, nz: np.ndarray) -> np.ndarray:
+        """The design columns as a dense matrix."""
+        out = np.zeros((self.shape[0], self._nu))
+        out[self._u_rows, self._u_cols] = nz[self._u_idx]
+        return out
 
 
 class ReducedSpaceSolver:
@@ -90,24 +151,48 @@ class ReducedSpaceSolver:
         p = ca.SX.sym("p", nlp.objective_and_constraints().size1_in(1))
         f, g = nlp.objective_and_constraints()(x, p)
         geq = g[self.eq.tolist()]
-        self._res = ca.Function("res", [x, p], [geq])
-        self._res_jac = ca.Function("res_jac", [x, p], [geq, ca.jacobian(geq, x)])
+        jac_eq = ca.jacobian(geq, x)
+        self._res = _BufferedFunction(ca.Function("res", [x, p], [geq]))
+        self._jac = _BufferedFunction(ca.Function("res_jac", [x, p], [jac_eq]))
+        self._jac_split = _ColumnSplit(jac_eq.sparsity(), self.iu, self.iw)
         gin = g[self.ineq.tolist()]
-        self._outer = ca.Function("outer", [x, p], [f, gin, ca.gradient(f, x),
-                                                    ca.jacobian(gin, x)])
+        jac_in = ca.jacobian(gin, x)
+        self._outer = _BufferedFunction(
+            ca.Function("outer", [x, p], [f, gin, ca.densify(ca.gradient(f, x)), jac_in]))
+        self._outer_split = _ColumnSplit(jac_in.sparsity(), self.iu, self.iw)
         self._warm: np.ndarray | None = None
         self._dwdu: np.ndarray | None = None
+        self._lu: Any = None
         self.newton_iterations = 0
+        self.factorizations = 0
         self.state_solves = 0
 
     # ------------------------------------------------------------------ states
 
-    def solve_states(self, u: np.ndarray, x_start: np.ndarray, pval: np.ndarray
-                     ) -> tuple[np.ndarray, Any, sp.csc_matrix]:
+    def _factor(self, x: np.ndarray, pval: np.ndarray) -> tuple[Any, np.ndarray]:
+        """LU of ``dG/dw`` at ``x`` and the dense ``dG/du``."""
+        (nz,) = self._jac(x, pval)
+        self.factorizations += 1
+        return spla.splu(self._jac_split.states(nz)), self._jac_split.design(nz)
+
+    def _residual(self, x: np.ndarray, pval: np.ndarray) -> np.ndarray:
+        return self._res(x, pval)[0]
+
+    def solve_states(self, u: np.ndarray, x_start: np.ndarray, pval: np.ndarray,
+                     lu: Any = None) -> tuple[np.ndarray, Any, np.ndarray]:
         """The consistent flat point of design ``u``, by damped Newton from ``x_start``.
 
-        Returns the point, the LU factors of ``dG/dw`` there and the whole Jacobian
-        ``dG/dx`` (its design columns give the sensitivities).
+        Parameters
+        ----------
+        lu : SuperLU, optional
+            Factors of ``dG/dw`` at a nearby point: the iteration starts as a chord
+            method on them and refactorises only when a step does not contract enough.
+
+        Returns
+        -------
+        (ndarray, SuperLU, ndarray)
+            The point, the LU factors of ``dG/dw`` there and ``dG/du`` there (the
+            sensitivities' right-hand sides).
 
         Raises
         ------
@@ -116,19 +201,22 @@ class ReducedSpaceSolver:
         """
         x = x_start.copy()
         x[self.iu] = u
-        history = []
+        r = self._residual(x, pval)
+        history: list[float] = []
+        fresh = False
         for _ in range(_NEWTON_MAX_ITER):
-            r, jac = self._res_jac(x, pval)
-            r = np.asarray(r).ravel()
             history.append(float(np.max(np.abs(r))))
             if not np.all(np.isfinite(r)):
                 break
-            jac = sp.csc_matrix(jac.sparse())
-            lu = spla.splu(jac[:, self.iw].tocsc())
-            self.newton_iterations += 1
             if history[-1] < _NEWTON_TOL:
+                lu, dgdu = self._factor(x, pval)
                 self.state_solves += 1
-                return x, lu, jac
+                return x, lu, dgdu
+            slow = len(history) > 1 and history[-1] > _CHORD_RATE * history[-2]
+            if lu is None or (slow and not fresh):
+                lu, _ = self._factor(x, pval)
+                fresh = True
+            self.newton_iterations += 1
             dw = lu.solve(-r)
             merit = float(r @ r)
             step = 1.0
@@ -136,21 +224,32 @@ class ReducedSpaceSolver:
             while step > 1e-3:
                 trial = x.copy()
                 trial[self.iw] += step * dw
-                rt = np.asarray(self._res(trial, pval)).ravel()
+                rt = self._residual(trial, pval)
                 if np.all(np.isfinite(rt)) and float(rt @ rt) <= (1.0 - 1e-4 * step) * merit:
                     break
                 step *= 0.5
             else:
-                break
-            x = trial
+                if fresh and history[-1] < _NEWTON_FLOOR:
+                    lu, dgdu = self._factor(x, pval)
+                    self.state_solves += 1
+                    return x, lu, dgdu
+                if fresh:
+                    break
+                # A stale LU's direction need not descend: refactorise here and retry.
+                lu, _ = self._factor(x, pval)
+                fresh = True
+                history.pop()
+                continue
+            x, r, fresh = trial, rt, False
         raise StateSolveError(
             f"collocation equations did not converge at design {np.round(u[:5], 6)} "
             f"(residual {', '.join(f'{v:.2g}' for v in history)})")
 
     def _states_with_continuation(self, u: np.ndarray, pval: np.ndarray
-                                  ) -> tuple[np.ndarray, Any, sp.csc_matrix]:
+                                  ) -> tuple[np.ndarray, Any, np.ndarray]:
         base = self._warm
         u0 = base[self.iu].copy()
+        lu0 = self._lu
 
         def predict(target: np.ndarray) -> np.ndarray:
             # Tangent predictor: the last point moved along dw/du.
@@ -167,28 +266,26 @@ class ReducedSpaceSolver:
             frac = min(frac, 1.0 - done)
             target = origin + (done + frac) * (u - origin)
             try:
-                x, lu, jac = self.solve_states(target, predict(target), pval)
+                x, lu, dgdu = self.solve_states(target, predict(target), pval, lu0)
             except StateSolveError:
                 frac *= 0.5
                 if frac < 1.0 / 256.0:
                     raise
                 continue
-            base, u0, done = x, target, done + frac
+            base, u0, done, lu0 = x, target, done + frac, lu
             frac *= 2.0
-        return x, lu, jac
+        return x, lu, dgdu
 
     # ------------------------------------------------------------------ design
 
     def _evaluate(self, u: np.ndarray, pval: np.ndarray) -> _Point:
-        x, lu, jac = self._states_with_continuation(u, pval)
+        x, lu, dgdu = self._states_with_continuation(u, pval)
         f, gin, gf, jg = self._outer(x, pval)
-        dwdu = -lu.solve(np.asarray(jac[:, self.iu].todense()))
-        self._warm, self._dwdu = x, dwdu
-        jg = sp.csr_matrix(jg.sparse())
-        gf = np.asarray(gf).ravel()
-        dg = np.asarray(jg[:, self.iu].todense()) + jg[:, self.iw] @ dwdu
+        dwdu = -lu.solve(dgdu)
+        self._warm, self._dwdu, self._lu = x, dwdu, lu
+        dg = self._outer_split.design(jg) + self._outer_split.states(jg) @ dwdu
         df = gf[self.iu] + gf[self.iw] @ dwdu
-        return _Point(x, float(f), np.asarray(gin).ravel(), df, dg)
+        return _Point(x, float(f[0]), gin, df, dg)
 
     def tightened_bounds(self, backoff: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the inequality rows, each named group's limits
@@ -240,8 +337,8 @@ class ReducedSpaceSolver:
         t0 = time.perf_counter()
         x0 = (nlp.initial_point(start) if isinstance(start, CollocationSolution | None)
               else np.asarray(start, dtype=float).copy())
-        self._warm, _, _ = self.solve_states(np.clip(x0[self.iu], self.lbu, self.ubu), x0,
-                                             pval)
+        self._warm, self._lu, _ = self.solve_states(
+            np.clip(x0[self.iu], self.lbu, self.ubu), x0, pval)
         self._dwdu = None
         cache: dict[bytes, _Point] = {}
 

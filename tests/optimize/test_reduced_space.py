@@ -57,6 +57,39 @@ def test_gradients_match_differences_of_newton_solved_trajectories(solver, refs)
         assert pt.df[k] == pytest.approx(fd, rel=2e-3, abs=1e-6), k
 
 
+def test_buffered_jacobian_splits_like_the_sparse_matrix(solver, refs):
+    import scipy.sparse as sp
+
+    nlp = solver.nlp
+    pval = nlp.parameter_vector(objective_spec("time"), refs)
+    x = nlp.initial_point(None)
+    (nz,) = solver._jac(x, pval)
+    full = sp.csc_matrix(solver._jac.fun(x, pval).sparse())
+    split = solver._jac_split
+    assert abs(split.states(nz) - full[:, solver.iw]).max() == 0.0
+    np.testing.assert_array_equal(split.design(nz), full[:, solver.iu].toarray())
+
+
+def test_chord_newton_reaches_the_newton_solution(solver, refs):
+    """Started on a stale LU (another design's), the iteration converges to the same
+    trajectory as Newton with a fresh Jacobian at every step."""
+    nlp = solver.nlp
+    pval = nlp.parameter_vector(objective_spec("time"), refs)
+    x0 = nlp.initial_point(None)
+    u = x0[solver.iu].copy()
+    x_a, lu_a, _ = solver.solve_states(u, x0, pval)
+    u_b = u.copy()
+    u_b[0] *= 0.97
+    u_b[3] = 0.6
+    x_newton, _, du_newton = solver.solve_states(u_b, x_a, pval)
+    before = solver.factorizations
+    x_chord, _, du_chord = solver.solve_states(u_b, x_a, pval, lu=lu_a)
+    assert np.max(np.abs(solver._residual(x_chord, pval))) < 1e-7
+    np.testing.assert_allclose(x_chord, x_newton, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(du_chord, du_newton, rtol=1e-6, atol=1e-9)
+    assert solver.factorizations - before >= 1  # the sensitivities' LU, at the solution
+
+
 def test_backoff_is_validated(solver):
     with pytest.raises(ParameterError, match="unknown constraint groups"):
         solver.tightened_bounds({"no_such_limit": 0.1})

@@ -755,8 +755,10 @@ _ROW_FIELDS: tuple[str, ...] = (
     "rms_torque_Nm", "jerk_energy", "jerk_energy_normalized",
     "reference_jerk_energy_normalized", "damage_normalized",
     "damage_miner", "cycle_count", "max_tracking_error_m", "final_position_error_m",
-    "energy_J", "wall_time_s",
+    "energy_J",
 )
+# Wall times stay on the result objects but out of the tables and JSON: the same
+# inputs give byte-identical files (the simulator's speed is a benchmark's business).
 
 
 def _run_record(r: ProfileRun) -> dict[str, Any]:
@@ -779,7 +781,6 @@ def comparison_summary(result: ComparisonResult) -> dict[str, Any]:
         "settings": dataclasses.asdict(result.settings),
         "profiles": [_run_record(r) for r in result.profiles],
         "references": [_run_record(r) for r in result.references],
-        "wall_time_s": result.wall_time_s,
         "paper": {"table_ii_damage_normalized": PAPER_TABLE_II,
                   "jerk_energy_normalized": PAPER_JERK_ENERGY},
     }

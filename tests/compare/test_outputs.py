@@ -250,3 +250,22 @@ def test_readme_states_the_gate_and_the_dtn_gap(case_comparison, tmp_path):
         for r in case_comparison.profiles))
     text = results_readme(same, tmp_path)
     assert "Our DTN order matches Table II" in text and "% apart" not in text
+
+
+def test_files_do_not_depend_on_wall_times(written, case_problem, case_comparison, tmp_path):
+    """Same inputs, same files: a rerun differs only in how long it took."""
+    root, _ = written
+    slower = dataclasses.replace(
+        case_comparison,
+        profiles=[dataclasses.replace(r, wall_time_s=r.wall_time_s + 1.0)
+                  for r in case_comparison.profiles],
+        references=[dataclasses.replace(r, wall_time_s=r.wall_time_s + 1.0)
+                    for r in case_comparison.references],
+        wall_time_s=case_comparison.wall_time_s + 10.0,
+    )
+    (tmp_path / "profiles").mkdir()
+    write_comparison_results(case_problem, tmp_path / case_problem.name, result=slower,
+                             sensitivity=(), progress=False)
+    for name in ("comparison.csv", "comparison.json", "comparison.md"):
+        assert ((tmp_path / case_problem.name / name).read_bytes()
+                == (root / case_problem.name / name).read_bytes()), name

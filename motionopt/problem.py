@@ -411,6 +411,10 @@ class OptimizeParams:
         Target length of a collocation interval [s].
     surrogate_highpass_hz : float
         Corner of the high-pass that isolates vibration cycles in the damage surrogate [Hz].
+    max_velocity_m_s, max_acceleration_m_s2, max_jerk_m_s3 : float or None
+        The motion controller's limits on the reference's peak speed [m/s],
+        acceleration [m/s^2] and jerk [m/s^3]; optional keys, None where the file sets
+        none (the optimiser then leaves that peak free).
     """
 
     max_motor_speed_rad_s: float
@@ -425,6 +429,14 @@ class OptimizeParams:
     collocation_degree: int
     collocation_interval_s: float
     surrogate_highpass_hz: float
+    max_velocity_m_s: float | None
+    max_acceleration_m_s2: float | None
+    max_jerk_m_s3: float | None
+
+
+#: Optional [optimize] keys: drive limits on the reference's peaks.
+REFERENCE_LIMIT_KEYS: tuple[str, ...] = ("max_velocity_m_s", "max_acceleration_m_s2",
+                                         "max_jerk_m_s3")
 
 
 @dataclass(frozen=True)
@@ -760,6 +772,8 @@ def _parse_optimize(r: TableReader) -> OptimizeParams:
             "collocation_degree": lambda k: r.integer(k, low=2, high=9),
             "collocation_interval_s": lambda k: r.number(k, low=1e-3, high=1.0),
             "surrogate_highpass_hz": r.positive,
+            **{key: (lambda k: r.positive(k) if r.has(k) else None)
+               for key in REFERENCE_LIMIT_KEYS},
         },
     )
     if params.max_duration_s <= params.min_duration_s:

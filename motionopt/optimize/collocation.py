@@ -60,7 +60,7 @@ import casadi as ca
 import numpy as np
 
 from motionopt.errors import ParameterError, SimulationError, SolverError
-from motionopt.optimize.evaluate import surrogate_for
+from motionopt.optimize.evaluate import reference_limits, surrogate_for
 from motionopt.optimize.family import (
     FamilyParams,
     FamilyTrajectory,
@@ -91,6 +91,7 @@ __all__ = [
     "CollocationSolution",
     "MoveCollocation",
     "reference_at",
+    "reference_jerk_at",
     "peaks_of",
     "raise_unless_solved",
     "segment_durations",
@@ -252,6 +253,21 @@ def reference_at(
     return x0 + h - amp * tm**2 * g2, amp * tm * g1, -amp * g
 
 
+def reference_jerk_at(seg: Segment, u: Any, q: Any, h: float, xp: Backend = NUMPY) -> Any:
+    """Reference jerk [m/s^3] at local time ``u in [0, 1]`` of segment ``seg``.
+
+    ``a = A g(sigma)`` with ``d sigma / dt = 1 / T_m`` on the rising half; the mirrored
+    half runs ``sigma`` backwards and negates ``g``, so both give ``A g'(sigma) / T_m``.
+    """
+    if seg.name == "cruise" or seg.piece is None:
+        return 0.0 * u
+    T, r, f, s, c = (q[i] for i in range(5))
+    tm = (1.0 - c) * T
+    amp = amplitude(h, T, r, f, s, c, xp)
+    _, dg, _, _ = shape_at(seg.piece, 1.0 - u if seg.mirror else u, r, f, s, xp)
+    return amp * dg / tm
+
+
 def _settle_segments(case: MoveCase) -> tuple[list[Segment], list[float]]:
     lag = min(case.engage_lag_s, case.settle_time_s)
     segs, durs = [], []
@@ -358,14 +374,23 @@ class MoveCollocation:
         One formula per segment, vectorised over its points: the segment's amplitude
         and piece starts enter the expression graph once, not once per point.
         """
-        tau = self.scheme.tau
         h, x0 = self.case.displacement_m, self.case.start_position_m
-        deg = self.scheme.degree
+        return [reference_at(seg, u, q, h, x0, xp)
+                for seg, u in zip(self.segments, self._local_times(xp), strict=True)]
+
+    def reference_jerk(self, q: Any, xp: Backend = NUMPY) -> list[Any]:
+        """Reference jerk [m/s^3] of each segment, as a vector over its points."""
+        h = self.case.displacement_m
+        return [reference_jerk_at(seg, u, q, h, xp)
+                for seg, u in zip(self.segments, self._local_times(xp), strict=True)]
+
+    def _local_times(self, xp: Backend) -> list[Any]:
+        """Local times ``u in (0, 1]`` of each segment's points."""
+        tau, deg = self.scheme.tau, self.scheme.degree
         out = []
-        for seg, n in zip(self.segments, self.counts, strict=True):
+        for n in self.counts:
             u = np.array([(i + tau[j + 1]) / n for i in range(n) for j in range(deg)])
-            out.append(reference_at(seg, ca.DM(u) if xp.name == "casadi" else u, q, h, x0,
-                                    xp))
+            out.append(ca.DM(u) if xp.name == "casadi" else u)
         return out
 
     def references(self, q: Any, xp: Backend = NUMPY) -> list[tuple[Any, Any, Any]]:
@@ -582,6 +607,13 @@ class MoveCollocation:
             add(row / mag, lo[k] / mag, hi[k] / mag, name)
             self._groups[name] = (row, lo[k], hi[k])
 
+        # The drive's limits on the reference's peaks, where the problem sets them.
+        ref_rows = (ref_mat[1, :], ref_mat[2, :],
+                    ca.horzcat(*[j.T for j in self.reference_jerk(q, CASADI)]))
+        for name, k, limit in reference_limits(problem):
+            add(ref_rows[k] / limit, -1.0, 1.0, name)
+            self._groups[name] = (ref_rows[k], -limit, limit)
+
         # End of the move.
         ie = self.move_end_index()
         xe = x_all[:, ie]
@@ -789,6 +821,21 @@ class MoveCollocation:
         if "cum_j" not in init:
             init = self._with_sums(init)
         return np.clip(self._flatten(init), self._lbx, self._ubx)
+
+    def simulated_point(self, q_scaled: np.ndarray) -> np.ndarray:
+        """The flat point interpolated from a simulation of the design ``q_scaled`` (the
+        NLP's scaled family parameters): a start for Newton far from any solved design.
+
+        Raises
+        ------
+        ParameterError
+            ``q_scaled`` is outside the family.
+        SimulationError
+            The design cannot be simulated.
+        """
+        q = np.asarray(q_scaled, dtype=float)
+        params = FamilyParams(float(q[0]) * self._t_nom, *(float(v) for v in q[1:5]))
+        return self.initial_point(self.guess_from_simulation(params))
 
     def solve_fixed(self, params: FamilyParams) -> CollocationSolution:
         """Collocate the plant along a fixed design (a simulation by collocation).

@@ -19,8 +19,23 @@ from motionopt.optimize.family import FamilyParams, FamilyTrajectory, family_pea
 from motionopt.optimize.surrogate import SurrogateSettings, damage_surrogate
 from motionopt.optimize.window import MoveCase, MoveWindow, oscillation_energy
 
-__all__ = ["DesignEvaluation", "evaluate_design", "evaluate_trajectory", "limit_margins",
-           "surrogate_for"]
+__all__ = ["DesignEvaluation", "REFERENCE_LIMITS", "evaluate_design", "evaluate_trajectory",
+           "limit_margins", "reference_limits", "surrogate_for"]
+
+#: The drive's limits on the reference: ``(check name, [optimize] key, peak index)``,
+#: the peak index into ``(v_max, a_max, j_max)``.
+REFERENCE_LIMITS: tuple[tuple[str, str, int], ...] = (
+    ("reference_velocity_m_s", "max_velocity_m_s", 0),
+    ("reference_acceleration_m_s2", "max_acceleration_m_s2", 1),
+    ("reference_jerk_m_s3", "max_jerk_m_s3", 2),
+)
+
+
+def reference_limits(problem: Any) -> list[tuple[str, int, float]]:
+    """``(check name, peak index, limit)`` of each drive limit the problem sets."""
+    o = problem.optimize
+    return [(name, k, getattr(o, key)) for name, key, k in REFERENCE_LIMITS
+            if getattr(o, key) is not None]
 
 
 @dataclass(frozen=True)
@@ -89,11 +104,14 @@ def limit_margins(problem: Any, ev: DesignEvaluation) -> dict[str, float]:
     """Normalised margins (>= 0: met) of the limits an evaluation measures a value for.
 
     Keys are the names of ``ev.violations``; the torque-limit and gearbox-torque checks
-    have no measured peak in the evaluation and are absent. The wire-tension margin is
+    have no measured peak in the evaluation and are absent, and so are the drive limits
+    on the reference the problem does not set. The wire-tension margin is
     relative to ``max(min_wire_tension_N, 1 N)`` (a zero minimum is allowed).
     """
     o, drive = problem.optimize, problem.plant.drive
-    return {
+    peaks = (ev.v_max_m_s, ev.a_max_m_s2, ev.j_max_m_s3)
+    drive_limits = {name: 1.0 - peaks[k] / limit for name, k, limit in reference_limits(problem)}
+    return drive_limits | {
         "current_A": 1.0 - ev.peak_current_A / drive.current_limit_A,
         "voltage_limit_ratio": 1.0 - ev.peak_voltage_ratio,
         "motor_speed_rad_s": 1.0 - ev.peak_motor_speed_rad_s / o.max_motor_speed_rad_s,
@@ -186,7 +204,7 @@ def evaluate_trajectory(
         "final_position_m": abs(pos_err) <= o.final_position_tolerance_m,
         "residual_velocity_m_s": abs(vel) <= o.residual_velocity_m_s,
         "residual_vibration_energy_J": e_osc <= o.residual_vibration_energy_J,
-    }
+    } | {name: peaks[k] <= limit for name, k, limit in reference_limits(problem)}
     violations = tuple(name for name, ok in checks.items() if not ok)
     return DesignEvaluation(
         success=True,

@@ -54,6 +54,10 @@ _NEWTON_FLOOR = 1e-7
 _CHORD_RATE = 0.25
 
 
+#: Positions of the rise and fall fractions in the design ``u``.
+_R, _F = 1, 2
+
+
 class StateSolveError(SolverError):
     """The collocation equations have no solution found near a design."""
 
@@ -186,7 +190,8 @@ class ReducedSpaceSolver:
         ----------
         lu : SuperLU, optional
             Factors of ``dG/dw`` at a nearby point: the iteration starts as a chord
-            method on them and refactorises only when a step does not contract enough.
+            method on them and turns to Newton once a step contracts too little or
+            needs damping.
 
         Returns
         -------
@@ -203,7 +208,10 @@ class ReducedSpaceSolver:
         x[self.iu] = u
         r = self._residual(x, pval)
         history: list[float] = []
-        fresh = False
+        # Chord steps while they contract fast and need no damping; after that, Newton
+        # (a new LU at every iterate) for the rest of the solve: the chord is only a
+        # shortcut near a solution, never a search far from one.
+        newton, fresh = lu is None, False
         for _ in range(_NEWTON_MAX_ITER):
             history.append(float(np.max(np.abs(r))))
             if not np.all(np.isfinite(r)):
@@ -212,8 +220,9 @@ class ReducedSpaceSolver:
                 lu, dgdu = self._factor(x, pval)
                 self.state_solves += 1
                 return x, lu, dgdu
-            slow = len(history) > 1 and history[-1] > _CHORD_RATE * history[-2]
-            if lu is None or (slow and not fresh):
+            if len(history) > 1 and history[-1] > _CHORD_RATE * history[-2]:
+                newton = True
+            if newton and not fresh:
                 lu, _ = self._factor(x, pval)
                 fresh = True
             self.newton_iterations += 1
@@ -235,11 +244,11 @@ class ReducedSpaceSolver:
                     return x, lu, dgdu
                 if fresh:
                     break
-                # A stale LU's direction need not descend: refactorise here and retry.
-                lu, _ = self._factor(x, pval)
-                fresh = True
+                # A stale LU's direction need not descend: Newton from here.
+                newton = True
                 history.pop()
                 continue
+            newton = newton or step < 1.0
             x, r, fresh = trial, rt, False
         raise StateSolveError(
             f"collocation equations did not converge at design {np.round(u[:5], 6)} "
@@ -267,14 +276,29 @@ class ReducedSpaceSolver:
             target = origin + (done + frac) * (u - origin)
             try:
                 x, lu, dgdu = self.solve_states(target, predict(target), pval, lu0)
-            except StateSolveError:
+            except StateSolveError as exc:
                 frac *= 0.5
                 if frac < 1.0 / 256.0:
-                    raise
+                    return self._states_from_simulation(u, pval, exc)
                 continue
             base, u0, done, lu0 = x, target, done + frac, lu
             frac *= 2.0
         return x, lu, dgdu
+
+    def _states_from_simulation(self, u: np.ndarray, pval: np.ndarray,
+                                failure: StateSolveError) -> tuple[np.ndarray, Any, np.ndarray]:
+        """Newton from a simulation of ``u`` itself: the continuation from the last
+        solved design failed (a fold or a saturation between the two)."""
+        from motionopt.errors import SimulationError
+
+        try:
+            x0 = self.nlp.simulated_point(u[:5])
+        except (ParameterError, SimulationError):
+            raise failure from None
+        try:
+            return self.solve_states(u, x0, pval)
+        except StateSolveError:
+            raise failure from None
 
     # ------------------------------------------------------------------ design
 
@@ -286,6 +310,26 @@ class ReducedSpaceSolver:
         dg = self._outer_split.design(jg) + self._outer_split.states(jg) @ dwdu
         df = gf[self.iu] + gf[self.iw] @ dwdu
         return _Point(x, float(f[0]), gin, df, dg)
+
+    def _evaluate_in_family(self, u: np.ndarray, pval: np.ndarray) -> _Point:
+        """:meth:`_evaluate`, extended linearly beyond ``r + f = 1/2``.
+
+        SLSQP keeps its iterates inside its bounds, not inside a linear constraint once
+        a linearised subproblem is inconsistent; a design with ``r + f > 1/2`` (a plateau
+        of negative length) has no collocated trajectory. Such a design is evaluated at
+        its projection onto the family's edge and extended to first order from there,
+        so SLSQP sees continuous functions and the violated ``rise_plus_fall`` row
+        (linear, so extended exactly) that steers it back.
+        """
+        excess = u[_R] + u[_F] - 0.5
+        if excess <= 0.0:
+            return self._evaluate(u, pval)
+        edge = u.copy()
+        edge[_R] -= 0.5 * excess
+        edge[_F] -= 0.5 * excess
+        pt = self._evaluate(edge, pval)
+        du = u - edge
+        return _Point(pt.x, pt.f + float(pt.df @ du), pt.g + pt.dg @ du, pt.df, pt.dg)
 
     def tightened_bounds(self, backoff: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the inequality rows, each named group's limits
@@ -346,7 +390,7 @@ class ReducedSpaceSolver:
             key = np.asarray(u, dtype=float).tobytes()
             if key not in cache:
                 cache.clear()
-                cache[key] = self._evaluate(np.asarray(u, dtype=float), pval)
+                cache[key] = self._evaluate_in_family(np.asarray(u, dtype=float), pval)
             return cache[key]
 
         def cons(u: np.ndarray) -> np.ndarray:

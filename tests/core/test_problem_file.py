@@ -100,6 +100,9 @@ BROKEN = [
     ("fatigue.hysteresis_fraction_of_rated", _DELETE, "required"),
     ("metrics.differentiator_length", 8, "odd"),
     ("metrics.jerk_signal", "drum", "one of"),
+    ("optimize.max_jerk_m_s3", 0.0, "> 0"),
+    ("optimize.max_velocity_m_s", "fast", "a number"),
+    ("optimize.max_acceleration_m_s2", float("inf"), "finite"),
     ("unknown_section", {"a": 1}, "unknown keys"),
 ]
 
@@ -186,3 +189,11 @@ def test_cli_check_good_file(capsys):
 def test_errors_subclass_builtins():
     err = ProblemFileError("f.toml", "a.b", 1, "x")
     assert isinstance(err, MotionOptError) and isinstance(err, ValueError)
+
+
+def test_drive_limits_on_the_reference_are_optional(case_data):
+    assert load_problem(CASE).optimize.max_jerk_m_s3 is None
+    data = _set(case_data, "optimize.max_jerk_m_s3", 12.5)
+    opt = problem_from_dict(data, "limited.toml").optimize
+    assert (opt.max_velocity_m_s, opt.max_acceleration_m_s2, opt.max_jerk_m_s3) == (
+        None, None, 12.5)

@@ -29,6 +29,9 @@ def test_piece_aligned_reference_equals_the_family(nlp, case, design):
     np.testing.assert_allclose([r[0] for r in refs], kin.position, atol=1e-10)
     np.testing.assert_allclose([r[1] for r in refs], kin.velocity, atol=1e-10)
     np.testing.assert_allclose([r[2] for r in refs], kin.acceleration, atol=1e-10)
+    jerk = np.concatenate(nlp.reference_jerk(design.as_array()))
+    np.testing.assert_allclose(jerk, kin.jerk, rtol=1e-9, atol=1e-9)
+    assert np.max(np.abs(jerk)) > 1.0  # the moving pieces, not only the rests
     assert nlp.point_times(design.as_array())[0][nlp.move_end_index()] == pytest.approx(6.5)
     assert reference_at(nlp.segments[-1], 0.5, design.as_array(), 6.0, 12.0)[0] == 18.0
 

@@ -90,6 +90,26 @@ def test_chord_newton_reaches_the_newton_solution(solver, refs):
     assert solver.factorizations - before >= 1  # the sensitivities' LU, at the solution
 
 
+def test_designs_beyond_the_family_edge_are_extended_linearly(solver, refs):
+    """r + f > 1/2 (a plateau of negative length) has no trajectory: the solver
+    evaluates the edge and extends to first order; the linear r + f row stays exact."""
+    nlp = solver.nlp
+    pval = nlp.parameter_vector(objective_spec("time"), refs)
+    x0 = nlp.initial_point(None)
+    solver._warm, _, _ = solver.solve_states(x0[solver.iu], x0, pval)
+    solver._dwdu, solver._lu = None, None
+    u = x0[solver.iu].copy()
+    u[1], u[2] = 0.40, 0.11
+    edge = u.copy()
+    edge[1], edge[2] = 0.395, 0.105
+    out = solver._evaluate_in_family(u, pval)
+    at_edge = solver._evaluate(edge, pval)
+    assert out.f == pytest.approx(at_edge.f + at_edge.df @ (u - edge), rel=1e-12)
+    row = solver._row_names == "rise_plus_fall"
+    assert out.g[row] == pytest.approx([0.51], rel=1e-12)
+    np.testing.assert_array_equal(out.x, at_edge.x)
+
+
 def test_backoff_is_validated(solver):
     with pytest.raises(ParameterError, match="unknown constraint groups"):
         solver.tightened_bounds({"no_such_limit": 0.1})

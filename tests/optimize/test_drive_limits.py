@@ -1,0 +1,59 @@
+"""The drive's optional limits on the reference (v, a, j) in [optimize].
+
+Oracles: the family's closed-form peaks (``family_peaks``), which the verification
+uses, against the limit the problem sets; the unlimited optimum for the direction of
+the change.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from motionopt.errors import SolverError
+from motionopt.optimize.api import optimize_move
+from motionopt.optimize.evaluate import evaluate_design, limit_margins
+from motionopt.optimize.family import FamilyParams, family_peaks
+
+
+def _limited(problem, **limits):
+    return dataclasses.replace(problem, optimize=dataclasses.replace(problem.optimize,
+                                                                     **limits))
+
+
+def test_evaluation_flags_a_reference_beyond_the_drive_limits(problem, case):
+    design = FamilyParams(case.reference_duration_s, 0.125, 0.125, 0.0, 0.0)
+    pk = family_peaks(case.displacement_m, design)
+    tight = _limited(problem, max_jerk_m_s3=0.5 * pk.jerk_m_s3,
+                     max_velocity_m_s=2.0 * pk.velocity_m_s)
+    ev = evaluate_design(tight, case, design, "reduced")
+    assert "reference_jerk_m_s3" in ev.violations
+    assert "reference_velocity_m_s" not in ev.violations
+    margins = limit_margins(tight, ev)
+    assert margins["reference_jerk_m_s3"] == pytest.approx(-1.0)
+    assert margins["reference_velocity_m_s"] == pytest.approx(0.5)
+    assert "reference_acceleration_m_s2" not in margins  # not set: not checked
+    assert "reference_jerk_m_s3" not in evaluate_design(problem, case, design,
+                                                        "reduced").violations
+
+
+@pytest.mark.parametrize("method, model", [("blackbox", "full"), ("collocation", "reduced")])
+def test_time_optimum_respects_a_jerk_limit(problem, method, model):
+    free = optimize_move(problem, objective="time", model=model, method=method,
+                         max_evaluations=150)
+    limit = 4.0
+    assert free.verification.j_max_m_s3 > 1.5 * limit  # the limit must change the answer
+    res = optimize_move(_limited(problem, max_jerk_m_s3=limit), objective="time",
+                        model=model, method=method, max_evaluations=150)
+    assert res.success and res.verified, res.status
+    assert res.verification.j_max_m_s3 <= limit
+    assert res.verification.cycle_time_s >= free.verification.cycle_time_s - 1e-6
+
+
+def test_unreachable_speed_limit_is_infeasible_and_named(problem, case):
+    # Below the mean speed of the slowest move allowed: no design can meet it.
+    v_low = 0.5 * abs(case.displacement_m) / problem.optimize.max_duration_s
+    with pytest.raises(SolverError, match="infeasible.*reference_velocity_m_s"):
+        optimize_move(_limited(problem, max_velocity_m_s=v_low), objective="time",
+                      model="reduced", max_evaluations=20)

@@ -20,10 +20,10 @@ import numpy as np
 
 from motionopt.errors import ParameterError, SolverError
 from motionopt.optimize.evaluate import (
-    REFERENCE_LIMITS,
     DesignEvaluation,
     evaluate_design,
     limit_margins,
+    reference_limits,
 )
 from motionopt.optimize.family import FamilyParams
 from motionopt.optimize.spec import ObjectiveSpec
@@ -79,15 +79,16 @@ def scalarise(ev: DesignEvaluation, spec: ObjectiveSpec, refs: tuple[float, floa
             + w[2] * d / refs[2])
 
 
-#: Length of :func:`constraint_margins`: ten limits, three epsilon bounds, the drive's
-#: reference limits.
-MARGIN_COUNT = 13 + len(REFERENCE_LIMITS)
+def margin_count(problem: Any) -> int:
+    """Length of :func:`constraint_margins`: ten limits, three epsilon bounds and the
+    drive's limits on the reference that the problem sets."""
+    return 13 + len(reference_limits(problem))
 
 
 def constraint_margins(ev: DesignEvaluation, problem: Any, spec: ObjectiveSpec) -> np.ndarray:
     """Normalised margins (>= 0 feasible) of every limit and epsilon bound."""
     if not ev.success:
-        return np.full(MARGIN_COUNT, -1.0)
+        return np.full(margin_count(problem), -1.0)
     lm = limit_margins(problem, ev)
 
     def flag(name: str) -> float:
@@ -97,8 +98,7 @@ def constraint_margins(ev: DesignEvaluation, problem: Any, spec: ObjectiveSpec) 
          lm["wire_tension_N"], lm["final_position_m"], lm["residual_velocity_m_s"],
          lm["residual_vibration_energy_J"], flag("torque_limit_ratio"),
          flag("torque_gearbox_input_Nm"), flag("current_A")]
-    # A drive limit the problem does not set is met by a constant margin (fixed length).
-    m += [lm.get(name, 1.0) for name, _, _ in REFERENCE_LIMITS]
+    m += [lm[name] for name, _, _ in reference_limits(problem)]
     for value, bound in zip(
         (ev.cycle_time_s, ev.jerk_energy_normalized, ev.damage_miner), spec.bounds(), strict=True
     ):
@@ -226,7 +226,7 @@ def cobyla_search(
     def margins(z: np.ndarray) -> np.ndarray:
         ev = run(z)
         base = (constraint_margins(ev, problem, spec) if ev is not None
-                else np.full(MARGIN_COUNT, -1.0))
+                else np.full(margin_count(problem), -1.0))
         return np.concatenate([base, box(z)])
 
     res = minimize(objective, z0, method="COBYLA",

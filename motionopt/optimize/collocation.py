@@ -21,13 +21,17 @@ Objectives and constraints
 - damage surrogate (:mod:`motionopt.optimize.surrogate`);
 - move duration ``T``;
 - path constraints at every point: current of every motor, inverter voltage demand,
-  speed-controller torque demand, motor speed, gearbox torque, wire tension margin;
+  speed-controller torque demand, motor speed, gearbox torque, wire tension margin, and
+  the drive's limits on the reference's v, a and j where the problem sets them (the
+  reference's jerk in closed form, :func:`reference_jerk_at`);
 - end of the move (t = T): position, payload speed and wire-payload oscillation energy.
 
 Solving it
 ----------
-The NLP builds in a couple of seconds (SX, sparse differentiation matrices, running
-sums instead of dense rows). Two ways to solve it:
+The NLP builds in well under a second (SX, sparse differentiation matrices, running
+sums instead of dense rows, one reference formula per segment); its exact sparse
+Jacobians take about 1 s (reduced model) and 3 s (full model) more. Two ways to solve
+it:
 
 - simultaneous (:meth:`MoveCollocation.solve`, IPOPT on states and design together):
   a fixed-design solve (a simulation by collocation, :meth:`solve_fixed`) converges in

@@ -167,6 +167,66 @@ def test_collocation_against_the_black_box():
 
 
 @pytest.mark.bench
+def test_collocation_cost_floor():
+    """What any design-space collocation of the full model pays before its first design
+    step, against what 10x the black box's speed would allow (same run).
+
+    The floor: build the NLP, its exact Jacobians, one state solve (Newton from the
+    simulated guess) and the full simulation that verifies the optimum. Each design
+    iteration then costs at least one sparse LU of the collocation Jacobian, measured
+    here against one simulation with exact metrics (the black box's iteration)."""
+    from motionopt.optimize.api import reference_scales
+    from motionopt.optimize.blackbox import blackbox_optimize
+    from motionopt.optimize.collocation import MoveCollocation
+    from motionopt.optimize.reduced_space import ReducedSpaceSolver
+    from motionopt.optimize.spec import objective_spec
+
+    problem = _problem()
+    case = move_case(problem)
+    refs = reference_scales(problem, case)
+    start = FamilyParams(1.3 * case.reference_duration_s, 0.15, 0.15, 1.0, 0.0)
+    t0 = time.perf_counter()
+    evaluate_design(problem, case, start, "full")
+    t_sim = time.perf_counter() - t0
+    rows = {}
+    for objective, kw in (("time", {}), ("weighted", {})):
+        spec = objective_spec(objective, **kw)
+        bb = blackbox_optimize(problem, case, spec, refs, start, model="full",
+                               max_evaluations=300)
+        hist = bb.history
+        rows[spec.describe()] = float(hist[hist[:, 1] <= bb.objective * 1.01 + 1e-12, 0][0])
+    t0 = time.perf_counter()
+    nlp = MoveCollocation(problem, case, "full", start)
+    t_build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    solver = ReducedSpaceSolver(nlp)
+    t_jac = time.perf_counter() - t0
+    pval = nlp.parameter_vector(objective_spec("time"), refs)
+    x0 = nlp.initial_point(None)
+    t0 = time.perf_counter()
+    x, _, _ = solver.solve_states(x0[solver.iu], x0, pval)
+    t_state = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(5):
+        solver._factor(x, pval)
+    t_lu = (time.perf_counter() - t0) / 5
+    floor = t_build + t_jac + t_state + t_sim
+    FIGURES["collocation_floor_full_model"] = {
+        "nlp_build_s": t_build,
+        "exact_jacobians_s": t_jac,
+        "first_state_solve_s": t_state,
+        "one_simulation_with_metrics_s": t_sim,
+        "floor_before_any_design_step_s": floor,
+        "one_jacobian_and_lu_s": t_lu,
+        "lu_per_simulation": t_lu / t_sim,
+        "blackbox_time_to_within_1pct_s": rows,
+        "time_allowed_for_10x_s": {k: v / 10.0 for k, v in rows.items()},
+    }
+    _write()
+    assert np.max(np.abs(solver._residual(x, pval))) < 1e-7  # the state solve converged
+
+
+@pytest.mark.bench
 def test_fifteen_point_front():
     """The case study's 15-budget front with warm starts (full model), against one
     optimum in the same run; plus the law scans and law-targeted points."""

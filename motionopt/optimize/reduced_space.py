@@ -8,9 +8,9 @@ Radau integration of a stable closed loop. So instead of handing IPOPT the whole
 simultaneous NLP (states free, equations as constraints; it stalls on this model, see
 the module docs of ``collocation``), the equations are solved at each design by Newton's
 method with the exact sparse Jacobian (started as a chord iteration on the previous
-design's LU, refactorised only when a step stops contracting: one LU per design is
-the usual cost), and the design is optimised by SLSQP with exact gradients from the
-implicit-function theorem,
+design's LU while that contracts fast; on the case study a design still costs 3-4 LUs
+on average, one of them at the solution for the sensitivities), and the design is
+optimised by SLSQP with exact gradients from the implicit-function theorem,
 
     dw/du = -(dG/dw)^-1 dG/du,     dF/du = F_u + F_w dw/du,
 
@@ -50,7 +50,7 @@ _NEWTON_MAX_ITER = 25
 #: error, not a failure (the equations' scaled terms are O(1e4) early in a solve).
 _NEWTON_FLOOR = 1e-7
 #: A chord step (an LU from an earlier point) that does not cut the residual by this
-#: factor triggers a new factorisation at the current point.
+#: factor turns the solve into Newton (a new LU at every iterate).
 _CHORD_RATE = 0.25
 
 

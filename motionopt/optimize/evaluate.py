@@ -18,17 +18,17 @@ import numpy as np
 from motionopt.optimize.family import FamilyParams, FamilyTrajectory, family_peaks
 from motionopt.optimize.surrogate import SurrogateSettings, damage_surrogate
 from motionopt.optimize.window import MoveCase, MoveWindow, oscillation_energy
+from motionopt.problem import REFERENCE_LIMIT_KEYS
 
 __all__ = ["DesignEvaluation", "REFERENCE_LIMITS", "evaluate_design", "evaluate_trajectory",
            "limit_margins", "reference_limits", "surrogate_for"]
 
 #: The drive's limits on the reference: ``(check name, [optimize] key, peak index)``,
 #: the peak index into ``(v_max, a_max, j_max)``.
-REFERENCE_LIMITS: tuple[tuple[str, str, int], ...] = (
-    ("reference_velocity_m_s", "max_velocity_m_s", 0),
-    ("reference_acceleration_m_s2", "max_acceleration_m_s2", 1),
-    ("reference_jerk_m_s3", "max_jerk_m_s3", 2),
-)
+REFERENCE_LIMITS: tuple[tuple[str, str, int], ...] = tuple(
+    (name, key, k) for k, (name, key) in enumerate(zip(
+        ("reference_velocity_m_s", "reference_acceleration_m_s2", "reference_jerk_m_s3"),
+        REFERENCE_LIMIT_KEYS, strict=True)))
 
 
 def reference_limits(problem: Any) -> list[tuple[str, int, float]]:

@@ -36,8 +36,11 @@ class OptimumResult:
     status : str
         What the search reported.
     verified : bool
-        The full-model re-simulation meets every limit and the surrogate is within
-        10 % of the exact damage.
+        The full-model re-simulation meets every limit and every requested bound (exact
+        metrics), and the surrogate is within 10 % of the exact damage.
+    unmet_bounds : tuple of str
+        The requested bounds (``max_time_s``, ``max_jerk_energy``, ``max_damage``) the
+        exact metrics of the verification exceed.
     params : FamilyParams
     verification : DesignEvaluation
         Exact metrics of the full-model simulation.
@@ -59,6 +62,7 @@ class OptimumResult:
     spec_text: str
     evaluations: int
     wall_time_s: float
+    unmet_bounds: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON document of ``motionopt optimize --json``."""
@@ -79,6 +83,7 @@ class OptimumResult:
                        "j_max_m_s3": v.j_max_m_s3},
             "profile": {"family": "motionopt.optimize.family", **self.params.as_dict()},
             "verification": v.metrics(),
+            "unmet_bounds": list(self.unmet_bounds),
             "method": self.method,
             "model": self.model,
             "objective": self.spec_text,
@@ -122,8 +127,9 @@ def collocation_optimum(problem: Any, case: MoveCase, spec: Any,
 
     The collocation (on ``model``) is solved in the design space
     (:class:`~motionopt.optimize.reduced_space.ReducedSpaceSolver`); the optimum is
-    simulated with the full model, and each limit the simulation exceeds is tightened
-    in the collocation by the measured excess plus :data:`BACKOFF_MARGIN` (constraint
+    simulated with the full model, and each limit the simulation exceeds, and each
+    requested bound its exact metrics exceed, is tightened in the collocation by the
+    measured excess plus :data:`BACKOFF_MARGIN` (constraint
     back-off: it absorbs the grid's and, on the reduced model, the model's error), then
     re-solved from the previous optimum, at most :data:`BACKOFF_ROUNDS` times.
 
@@ -147,18 +153,26 @@ def collocation_optimum(problem: Any, case: MoveCase, spec: Any,
     t0 = time.perf_counter()
     solver = ReducedSpaceSolver(MoveCollocation(problem, case, model, start))
     backoff: dict[str, float] = {}
+    # The requested bounds hold on the collocated JE and surrogate; the verification's
+    # exact values may exceed them by a few percent, so they are backed off as well.
+    bound_backoff: dict[str, float] = {}
     sol, iters = None, 0
     for _ in range(BACKOFF_ROUNDS):
-        sol = raise_unless_solved(solver.solve(spec, refs, start=sol, backoff=backoff), spec)
+        sol = raise_unless_solved(solver.solve(spec.tightened(bound_backoff), refs, start=sol,
+                                               backoff=backoff), spec)
         iters += max(sol.iterations, 0)
         ev = evaluate_design(problem, case, sol.params, "full")
         excess = limit_excess(problem, ev) if ev.success else {}
-        if not excess:
+        over = (spec.unmet_bounds(ev.cycle_time_s, ev.jerk_energy_normalized, ev.damage_miner)
+                if ev.success else {})
+        if not excess and not over:
             break
-        for name, value in excess.items():
-            backoff[name] = min(backoff.get(name, 0.0) + value + BACKOFF_MARGIN, 0.9)
+        for table, found in ((backoff, excess), (bound_backoff, over)):
+            for name, value in found.items():
+                table[name] = min(table.get(name, 0.0) + min(value, 0.9) + BACKOFF_MARGIN,
+                                  0.9)
     sol = dataclasses.replace(sol, iterations=iters, solve_time_s=time.perf_counter() - t0)
-    return sol, backoff
+    return sol, backoff | bound_backoff
 
 
 def reference_scales(problem: Any, case: MoveCase) -> tuple[float, float, float]:
@@ -224,13 +238,15 @@ def optimize_move(
         params, status, evals, wall, ok = (bb.params, bb.status, bb.evaluations,
                                            bb.wall_time_s, bb.success)
     ver = evaluate_design(problem, case, params, "full")
+    unmet = (tuple(spec.unmet_bounds(ver.cycle_time_s, ver.jerk_energy_normalized,
+                                     ver.damage_miner)) if ver.success else ())
     close = (ver.success and ver.damage_miner > 0
              and abs(ver.damage_surrogate - ver.damage_miner)
              <= SURROGATE_TOLERANCE * ver.damage_miner)
     return OptimumResult(
         success=ok,
         status=status,
-        verified=bool(ver.success and ver.feasible and close),
+        verified=bool(ver.success and ver.feasible and close and not unmet),
         params=params,
         verification=ver,
         method=method,
@@ -238,4 +254,5 @@ def optimize_move(
         spec_text=spec.describe(),
         evaluations=evals,
         wall_time_s=wall,
+        unmet_bounds=unmet,
     )

@@ -12,6 +12,7 @@ surrogate (rated-cycle equivalents, the scale of ``damage_miner``). ``"time"``,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -39,7 +40,9 @@ class ObjectiveSpec:
     max_jerk_energy : float or None
         Upper bound on the normalised jerk energy [-].
     max_damage : float or None
-        Upper bound on the damage surrogate [-].
+        Upper bound on the damage [-]: the exact Miner sum for the black box and the
+        verification, the surrogate inside the collocation (backed off until the
+        verification meets it).
     """
 
     kind: str
@@ -54,6 +57,24 @@ class ObjectiveSpec:
             math.inf if b is None else float(b)
             for b in (self.max_time_s, self.max_jerk_energy, self.max_damage)
         )
+
+    def unmet_bounds(self, cycle_time_s: float, jerk_energy: float,
+                     damage_miner: float) -> dict[str, float]:
+        """Bound name -> relative excess ``value / bound - 1`` of each epsilon bound the
+        exact values exceed (NaN values count as exceeding by ``inf``)."""
+        out: dict[str, float] = {}
+        names = ("max_time_s", "max_jerk_energy", "max_damage")
+        values = (cycle_time_s, jerk_energy, damage_miner)
+        for name, value, bound in zip(names, values, self.bounds(), strict=True):
+            if math.isfinite(bound) and not value <= bound:
+                out[name] = value / bound - 1.0 if math.isfinite(value) else math.inf
+        return out
+
+    def tightened(self, backoff: dict[str, float]) -> ObjectiveSpec:
+        """This spec with each named bound lowered by its fraction (``{"max_damage":
+        0.02}``: 2 % below the requested damage)."""
+        changes = {name: getattr(self, name) * (1.0 - frac) for name, frac in backoff.items()}
+        return dataclasses.replace(self, **changes)
 
     def describe(self) -> str:
         """One line: what is minimised subject to what."""

@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 from motionopt.errors import ParameterError
-from motionopt.optimize.api import collocation_optimum, limit_excess, reference_scales
+from motionopt.optimize.api import (
+    collocation_optimum,
+    limit_excess,
+    optimize_move,
+    reference_scales,
+)
 from motionopt.optimize.blackbox import blackbox_optimize
 from motionopt.optimize.collocation import MoveCollocation
 from motionopt.optimize.evaluate import evaluate_design
@@ -136,6 +141,15 @@ def test_time_optimum_is_verified_and_beats_the_black_box(problem, case, start, 
                            max_evaluations=400)
     assert bb.success
     assert sol.cycle_time_s <= bb.params.duration_s * 1.001
+
+
+def test_collocation_meets_a_requested_bound_on_exact_metrics(problem):
+    """The bound holds on the collocated JE; the verification's exact JE must meet it
+    too (the bound is backed off until it does)."""
+    res = optimize_move(problem, objective="time", max_jerk_energy=0.1, model="reduced",
+                        method="collocation")
+    assert res.verified and not res.unmet_bounds
+    assert res.verification.jerk_energy_normalized <= 0.1
 
 
 def test_limit_excess_reads_the_evaluation(problem, case):

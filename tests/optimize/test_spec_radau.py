@@ -30,6 +30,17 @@ def test_bad_specs_raise(kwargs):
         objective_spec(kind, **kwargs)
 
 
+def test_unmet_bounds_and_tightening():
+    spec = objective_spec("time", max_jerk_energy=0.1, max_damage=0.02)
+    assert spec.unmet_bounds(5.0, 0.1, 0.02) == {}
+    over = spec.unmet_bounds(5.0, 0.103, float("nan"))
+    assert over["max_jerk_energy"] == pytest.approx(0.03)
+    assert over["max_damage"] == math.inf
+    tight = spec.tightened({"max_damage": 0.05})
+    assert tight.max_damage == pytest.approx(0.019)
+    assert (tight.max_jerk_energy, tight.kind, tight.weights) == (0.1, "time", spec.weights)
+
+
 @pytest.mark.parametrize("degree", [2, 3, 4, 5])
 def test_radau_differentiates_polynomials_of_its_degree_exactly(degree):
     s = radau_scheme(degree)

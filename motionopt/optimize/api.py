@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from motionopt.errors import ParameterError
+from motionopt.errors import ParameterError, SolverError
 from motionopt.optimize.evaluate import DesignEvaluation, evaluate_design, limit_margins
 from motionopt.optimize.family import FamilyParams, law_parameters
 from motionopt.optimize.spec import objective_spec
@@ -20,6 +20,9 @@ __all__ = ["OptimumResult", "optimize_move", "reference_scales", "METHODS", "col
            "limit_excess"]
 
 METHODS: tuple[str, ...] = ("blackbox", "collocation")
+
+#: Smallest simulation budget of the black box: COBYLA needs n + 2 for the family's 5.
+MIN_EVALUATIONS = 7
 
 #: Relative agreement of the surrogate with the exact Miner damage at a verified optimum.
 SURROGATE_TOLERANCE = 0.10
@@ -212,8 +215,17 @@ def optimize_move(
         raise ParameterError(f"method = {method!r}: expected one of {', '.join(METHODS)}")
     if model not in ("full", "reduced"):
         raise ParameterError(f"model = {model!r}: expected 'full' or 'reduced'")
+    if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, int) or \
+            max_evaluations < MIN_EVALUATIONS:
+        raise ParameterError(f"max_evaluations = {max_evaluations!r}: expected an integer "
+                             f">= {MIN_EVALUATIONS}")
     spec = objective_spec(objective, weights=weights, max_time_s=max_time_s,
                           max_jerk_energy=max_jerk_energy, max_damage=max_damage)
+    o = problem.optimize
+    if spec.max_time_s is not None and o is not None and spec.max_time_s < o.min_duration_s:
+        raise SolverError(
+            f"{spec.describe()}: infeasible: max_time_s = {spec.max_time_s:g} s is below the "
+            f"shortest move searched ([optimize] min_duration_s = {o.min_duration_s:g} s)")
     case = move_case(problem, move_index)
     refs = reference_scales(problem, case)
     if start is None:

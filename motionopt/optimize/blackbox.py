@@ -138,8 +138,6 @@ def blackbox_optimize(
     SolverError
         If no feasible point is found (names the limits violated at the best point).
     """
-    if max_evaluations < 5:
-        raise ParameterError(f"max_evaluations = {max_evaluations}: expected >= 5")
     o = problem.optimize
     t_lo, t_hi = o.min_duration_s, o.max_duration_s
     t_ref = refs[0]
@@ -195,6 +193,9 @@ def cobyla_search(
     """
     from scipy.optimize import minimize
 
+    if max_evaluations < len(z0) + 2:
+        raise ParameterError(f"max_evaluations = {max_evaluations}: expected >= {len(z0) + 2} "
+                             f"(COBYLA's minimum for {len(z0)} variables)")
     cache: dict[tuple[float, ...], tuple[DesignEvaluation | None, Any]] = {}
     best: dict[str, Any] = {"obj": math.inf, "params": None, "ev": None}
     least_bad: dict[str, Any] = {"viol": math.inf, "ev": None}
@@ -235,7 +236,13 @@ def cobyla_search(
     wall = time.perf_counter() - t_start
     if best["params"] is None:
         ev = least_bad["ev"]
-        which = ", ".join(ev.violations) if ev is not None else "simulation failed"
+        if ev is None:
+            which = "simulation failed"
+        else:
+            # The plant's limits and the requested bounds, on the exact metrics.
+            names = (*ev.violations, *spec.unmet_bounds(
+                ev.cycle_time_s, ev.jerk_energy_normalized, ev.damage_miner))
+            which = ", ".join(names) if names else "no single limit"
         raise SolverError(
             f"{spec.describe()}: infeasible: no evaluated {what} meets every limit "
             f"(COBYLA: {res.message}); closest {what} violates: {which}"

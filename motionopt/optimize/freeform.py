@@ -525,8 +525,6 @@ def freeform_optimize(
         If no feasible point is found (names the limits violated at the closest point).
     """
     n = _check_n_nodes(n_nodes)
-    if max_evaluations < 5:
-        raise ParameterError(f"max_evaluations = {max_evaluations}: expected >= 5")
     h = case.displacement_m
     if isinstance(start, FamilyParams):
         first = fit_freeform(FamilyTrajectory(h, start), n)

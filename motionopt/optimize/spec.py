@@ -118,14 +118,14 @@ def objective_spec(
     """
     if kind not in OBJECTIVES:
         raise ParameterError(f"objective = {kind!r}: expected one of {', '.join(OBJECTIVES)}")
+    # Weights are checked whatever the objective: a bad value is an error, not ignored.
+    w = tuple(float(x) for x in weights)
+    if len(w) != 3 or not all(math.isfinite(x) and x >= 0.0 for x in w) or sum(w) <= 0.0:
+        raise ParameterError(
+            f"weights = {weights!r}: expected three finite numbers >= 0, not all zero"
+        )
     if kind != "weighted":
         w = _UNIT_WEIGHTS[kind]
-    else:
-        w = tuple(float(x) for x in weights)
-        if len(w) != 3 or not all(math.isfinite(x) and x >= 0.0 for x in w) or sum(w) <= 0.0:
-            raise ParameterError(
-                f"weights = {weights!r}: expected three finite numbers >= 0, not all zero"
-            )
     return ObjectiveSpec(
         kind=kind,
         weights=w,  # type: ignore[arg-type]

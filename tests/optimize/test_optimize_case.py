@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from motionopt.cli import main
-from motionopt.errors import SolverError
+from motionopt.errors import ParameterError, SolverError
 from motionopt.optimize.api import optimize_move
 from motionopt.optimize.evaluate import evaluate_design
 from motionopt.optimize.family import FamilyParams, family_peaks
@@ -71,6 +72,25 @@ def test_infeasible_request_names_the_limits(problem):
     with pytest.raises(SolverError, match="infeasible.*violates"):
         optimize_move(problem, objective="jerk", max_time_s=2.5, model="reduced",
                       max_evaluations=10)
+
+
+def test_infeasible_bound_is_named(problem):
+    with pytest.raises(SolverError, match="infeasible.*violates:.*max_damage"):
+        optimize_move(problem, objective="time", max_damage=1e-9, model="reduced",
+                      max_evaluations=10)
+    # Below the shortest move searched: said at once, without a search.
+    with pytest.raises(SolverError, match="infeasible.*min_duration_s = 2 s"):
+        optimize_move(problem, objective="jerk", max_time_s=1.5, model="reduced")
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"max_evaluations": 5}, "max_evaluations"),
+    ({"max_evaluations": 0, "method": "collocation"}, "max_evaluations"),
+    ({"weights": (math.nan, 1.0, 1.0)}, "weights"),
+])
+def test_bad_options_raise_whatever_the_method(problem, kwargs, field):
+    with pytest.raises(ParameterError, match=rf"^{field} = "):
+        optimize_move(problem, objective="time", model="reduced", **kwargs)
 
 
 @pytest.mark.parametrize("argv", [["--objective", "fast"], ["--model", "tiny"]])

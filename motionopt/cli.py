@@ -52,11 +52,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the process exit code."""
+    from motionopt.fileio import check_output_dir, check_output_file
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        # An unusable --out is bad input: said before the work, not after it.
+        out = getattr(args, "out", None)
+        if out is not None:
+            check = check_output_file if getattr(args, "out_kind", "dir") == "file" \
+                else check_output_dir
+            check(out)
         return int(args.func(args) or 0)
     except MotionOptError as exc:
+        print(f"motionopt {args.command}: error: {exc}".replace("\n", " "), file=sys.stderr)
+        return 2
+    except OSError as exc:
+        # A write that failed during the run (disk full, permissions changed).
         print(f"motionopt {args.command}: error: {exc}".replace("\n", " "), file=sys.stderr)
         return 2
     except KeyboardInterrupt:

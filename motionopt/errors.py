@@ -48,3 +48,7 @@ class SolverError(MotionOptError, RuntimeError):
 
 class ExportError(MotionOptError, RuntimeError):
     """An exported drive profile failed its read-back check."""
+
+
+class OutputError(MotionOptError, OSError):
+    """An output folder or file cannot be written (checked before the work starts)."""

@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "check_output_dir",
+    "check_output_file",
     "atomic_write_bytes",
     "atomic_write_checked",
     "atomic_write_text",
@@ -27,6 +29,50 @@ __all__ = [
     "to_jsonable",
     "dumps_json",
 ]
+
+
+def _writable_base(path: Path, option: str) -> None:
+    """The nearest existing ancestor of ``path`` must be a writable folder."""
+    from motionopt.errors import OutputError
+
+    base = path
+    while not base.exists():
+        if base.parent == base:
+            break
+        base = base.parent
+    if not base.is_dir():
+        raise OutputError(f"{option} {path}: {base} is a file, not a folder")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise OutputError(f"{option} {path}: folder {base} is not writable")
+
+
+def check_output_dir(path: str | Path | None, option: str = "--out") -> Path | None:
+    """Check, before any work, that the folder ``path`` exists or can be created.
+
+    Nothing is created: a run that fails leaves no empty folder behind.
+
+    Raises
+    ------
+    OutputError
+        ``path`` is a file, or lies under a file or a folder that is not writable.
+    """
+    if path is None:
+        return None
+    p = Path(path)
+    _writable_base(p, option)
+    return p
+
+
+def check_output_file(path: str | Path, option: str = "--out") -> Path:
+    """Check, before any work, that the file ``path`` can be written (see
+    :func:`check_output_dir`); an existing folder at ``path`` is an error."""
+    from motionopt.errors import OutputError
+
+    p = Path(path)
+    if p.is_dir():
+        raise OutputError(f"{option} {path}: is a folder, expected a file")
+    _writable_base(p.parent, option)
+    return p
 
 
 def _umask() -> int:

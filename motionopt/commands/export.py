@@ -54,6 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--table-id", type=int, default=1, metavar="ID",
                    help="Table-ID of a beckhoff-tab cam table (1..255, default 1)")
     p.add_argument("--out", required=True, metavar="FILE", help="file to write")
+    p.set_defaults(out_kind="file")
     p.add_argument("--json", action="store_true", help="print a JSON report on stdout")
     p.set_defaults(func=run)
 

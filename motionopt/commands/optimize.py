@@ -48,16 +48,10 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the command; returns the exit code."""
-    from pathlib import Path
-
-    from motionopt.fileio import atomic_write_text, dumps_json
+def _optimize(args: argparse.Namespace, problem: Any) -> Any:
     from motionopt.optimize.api import optimize_move
-    from motionopt.problem import load_problem
 
-    problem = load_problem(args.problem)
-    result = optimize_move(
+    return optimize_move(
         problem,
         objective=args.objective,
         weights=tuple(args.weights),
@@ -69,8 +63,35 @@ def run(args: argparse.Namespace) -> int:
         move_index=args.move,
         max_evaluations=args.max_evaluations,
     )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command; returns the exit code."""
+    from pathlib import Path
+
+    from motionopt.errors import SolverError
+    from motionopt.fileio import atomic_write_text, dumps_json
+    from motionopt.problem import load_problem
+
+    problem = load_problem(args.problem)
+    try:
+        result = _optimize(args, problem)
+    except SolverError as exc:
+        if args.json:
+            # The document the caller parses, saying what failed; the error line and
+            # exit code 2 follow from the CLI's handler.
+            print(dumps_json({"success": False, "status": str(exc), "verified": False,
+                              "cycle_time_s": None, "jerk_energy_normalized": None,
+                              "damage_normalized": None, "damage_surrogate": None}))
+        raise
     doc = result.as_dict()
-    if args.out is not None:
+    reasons = result.unverified_reasons()
+    if reasons:
+        # Not a result to keep: said on stderr, nothing written.
+        print(f"motionopt optimize: not verified by the full-model simulation "
+              f"({', '.join(reasons)}){'; no file written' if args.out else ''}",
+              file=sys.stderr)
+    elif args.out is not None:
         path = atomic_write_text(Path(args.out) / "optimum.json", dumps_json(doc) + "\n")
         print(f"wrote {path}", file=sys.stderr)
     if args.json:
@@ -85,4 +106,6 @@ def run(args: argparse.Namespace) -> int:
               f"{v.jerk_energy_normalized:.4f}, DTN {v.damage_normalized:.5f}, "
               f"D_miner {v.damage_miner:.5f}, surrogate {v.damage_surrogate:.5f}, "
               f"feasible {v.feasible}")
+        if reasons:
+            print(f"  NOT VERIFIED: {', '.join(reasons)}")
     return 0 if result.verified else 1

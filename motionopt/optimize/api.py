@@ -67,6 +67,18 @@ class OptimumResult:
     wall_time_s: float
     unmet_bounds: tuple[str, ...] = ()
 
+    def unverified_reasons(self) -> list[str]:
+        """Why the optimum is not verified (empty when it is)."""
+        v = self.verification
+        if not v.success:
+            return [f"verification failed: {v.status}"]
+        out = [*v.violations, *self.unmet_bounds]
+        if not (v.damage_miner > 0 and abs(v.damage_surrogate - v.damage_miner)
+                <= SURROGATE_TOLERANCE * v.damage_miner):
+            out.append(f"surrogate damage off the exact damage by more than "
+                       f"{100 * SURROGATE_TOLERANCE:g} %")
+        return out
+
     def as_dict(self) -> dict[str, Any]:
         """The JSON document of ``motionopt optimize --json``."""
         v = self.verification

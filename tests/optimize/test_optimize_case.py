@@ -120,5 +120,38 @@ def test_cli_json_prints_only_the_object(tmp_path, capsys):
                 "damage_normalized", "damage_surrogate", "verified", "damage_miner"):
         assert key in doc
     assert code == (0 if doc["verified"] else 1)
-    assert json.loads((tmp_path / "optimum.json").read_text())["cycle_time_s"] == \
-        doc["cycle_time_s"]
+    if doc["verified"]:
+        assert json.loads((tmp_path / "optimum.json").read_text())["cycle_time_s"] == \
+            doc["cycle_time_s"]
+    else:  # an unverified optimum is no result to keep
+        assert not (tmp_path / "optimum.json").exists()
+
+
+def test_cli_unverified_optimum_says_why_and_writes_nothing(tmp_path, capsys):
+    # The reduced model's black-box optimum breaks the full model's residual velocity.
+    code = main(["optimize", str(CASE_STUDY), "--model", "reduced", "--out",
+                 str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1 and "not verified" in err[0]
+    assert "residual_velocity_m_s" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_json_reports_an_infeasible_request(capsys):
+    import json
+
+    code = main(["optimize", str(CASE_STUDY), "--objective", "jerk", "--max-time", "2.5",
+                 "--model", "reduced", "--max-evaluations", "10", "--json"])
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    assert code == 2 and doc["success"] is False and doc["verified"] is False
+    assert "infeasible" in doc["status"] and doc["cycle_time_s"] is None
+    assert len(captured.err.strip().splitlines()) == 1
+
+
+def test_cli_unusable_out_is_refused_before_the_run(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    code = main(["optimize", str(CASE_STUDY), "--out", str(blocker / "sub")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "is a file, not a folder" in err[0]

@@ -52,8 +52,12 @@ def run(args: argparse.Namespace) -> int:
                               progress=not args.json)
     table = [dict(zip(LIMIT_COLUMNS, r.values(kind), strict=True)) for r in result.rows]
     if args.out is not None:
-        for path in write_limits_results(result, args.out):
+        written = write_limits_results(result, args.out)
+        for path in written:
             print(f"wrote {path}", file=sys.stderr)
+        if not written:
+            print(f"motionopt limits: no budget met ({result.status}); no file written",
+                  file=sys.stderr)
     if args.json:
         print(dumps_json({"success": result.success, "status": result.status,
                           "budget_kind": kind, "rows": table}))

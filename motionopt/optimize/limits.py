@@ -116,6 +116,9 @@ def allowable_limits(problem: Any, kind: str, budgets: list[float], *,
     values = [float(b) for b in budgets]
     if not values or not all(math.isfinite(b) and b > 0.0 for b in values):
         raise ParameterError(f"budgets = {budgets!r}: expected one or more numbers > 0")
+    from motionopt.optimize.window import move_case
+
+    move_case(problem, move_index)  # a bad move index is an error before any work
     bar = None
     if progress:
         from tqdm import tqdm
@@ -128,7 +131,7 @@ def allowable_limits(problem: Any, kind: str, budgets: list[float], *,
                                 move_index=move_index, max_evaluations=max_evaluations,
                                 start=start, **{BUDGET_KINDS[kind]: budget})
             ok = bool(res.verified)
-            why = ", ".join(res.verification.violations) or "surrogate off the exact damage"
+            why = ", ".join(res.unverified_reasons())
             rows.append(LimitRow(budget, ok, res.status if ok else
                                  f"not verified by the full model ({why}): {res.status}",
                                  res))
@@ -146,10 +149,16 @@ def allowable_limits(problem: Any, kind: str, budgets: list[float], *,
 
 
 def write_limits_results(result: LimitsResult, out_dir: str | Path) -> list[Path]:
-    """``limits.csv`` (one row per budget) and ``limits.png`` (limits against budget)."""
+    """``limits.csv`` (one row per budget) and ``limits.png`` (limits against budget).
+
+    Nothing is written when no budget was met (no table that looks like a result);
+    budgets that were not met keep their row, with the reason in ``status``.
+    """
     from motionopt.fileio import write_csv
     from motionopt.plotting.limits import plot_allowable_limits
 
+    if not any(r.success for r in result.rows):
+        return []
     out = Path(out_dir)
     rows = [r.values(result.kind) for r in result.rows]
     paths = [write_csv(out / "limits.csv", LIMIT_COLUMNS, rows)]

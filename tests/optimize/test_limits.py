@@ -42,11 +42,20 @@ def test_files_are_a_table_and_a_figure(damage_limits, tmp_path):
     assert tuple(table[0]) == LIMIT_COLUMNS and len(table) == 3
 
 
-def test_impossible_budget_is_reported_not_hidden(problem):
+def test_impossible_budget_is_reported_not_hidden(problem, tmp_path):
     res = allowable_limits(problem, "jerk_energy", [1e-9], model="reduced",
                            max_evaluations=10)
     assert not res.success and not res.rows[0].success
-    assert "infeasible" in res.rows[0].status
+    assert "infeasible" in res.rows[0].status and "max_jerk_energy" in res.rows[0].status
+    # No budget met: no table that looks like a result.
+    assert write_limits_results(res, tmp_path / "out") == []
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_move_is_refused_before_the_progress_bar(problem, capsys):
+    with pytest.raises(ParameterError, match="move"):
+        allowable_limits(problem, "damage", [0.1], move_index=7, progress=True)
+    assert capsys.readouterr().err == ""
 
 
 @pytest.mark.parametrize("kind, budgets", [("speed", [0.1]), ("damage", []),

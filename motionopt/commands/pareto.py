@@ -22,7 +22,10 @@ def register(sub: Any) -> None:
         ),
     )
     p.add_argument("problem", help="problem file (TOML) with an [optimize] section")
-    p.add_argument("--points", type=int, default=15, help="points of the front (>= 2)")
+    p.add_argument("--points", type=int, default=15,
+                   help="budgets of the epsilon-constraint scan (>= 2); one more optimum is "
+                        "aimed at each law, and only the verified non-dominated optima are "
+                        "kept, so the front may have more or fewer rows")
     p.add_argument("--model", default="full", choices=("full", "reduced"),
                    help="plant model inside the search (verification: full)")
     p.add_argument("--out", default="results/pareto", help="output folder")
@@ -31,6 +34,9 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; returns the exit code."""
+    import json
+    from pathlib import Path
+
     from motionopt.optimize.pareto import write_pareto_results
     from motionopt.problem import load_problem
 
@@ -39,5 +45,7 @@ def run(args: argparse.Namespace) -> int:
                                  progress=True)
     for path in paths:
         print(path)
+    summary = json.loads((Path(args.out) / "pareto.json").read_text())
+    print(f"front: {summary['status']}", file=sys.stderr)
     print(f"wrote {len(paths)} files to {args.out}", file=sys.stderr)
     return 0

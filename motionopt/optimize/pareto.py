@@ -269,6 +269,10 @@ def pareto_front(
     if bar is not None:
         bar.close()
     found = [p for p in out + law_points if p.verified]
+    dropped = [p for p in out + law_points if not p.verified]
+    why = (f"; {len(dropped)} unverified optima left out"
+           + (f" (the shortest move: {', '.join(fastest.unverified_reasons())})"
+              if not fastest.verified else "")) if dropped else ""
     keep = (non_dominated_mask(np.array([_objectives(p.verification) for p in found]))
             if found else np.zeros(0, dtype=bool))
     # Only the non-dominated, verified optima make the front (a COBYLA point that another
@@ -279,7 +283,7 @@ def pareto_front(
     return ParetoFront(
         success=len(pts) >= 2,
         status=(f"{len(pts)} non-dominated of {len(out)} budget and {len(law_points)} "
-                f"law-targeted optima ({points} budgets)"),
+                f"law-targeted optima ({points} budgets){why}"),
         points=pts,
         laws=laws,
         laws_feasible=laws_feasible,
@@ -329,6 +333,8 @@ def write_pareto_results(problem: Any, out_dir: str | Path, *, points: int = 15,
 
     front = pareto_front(problem, points=points, model=model, progress=progress,
                          max_evaluations=max_evaluations)
+    if not front.success:
+        raise SolverError(f"pareto: no front: {front.status}; no file written")
     out = Path(out_dir)
     rows = [_row(f"front_{i}", "knee" if i == front.knee_index else "front", p.verification,
                  p.params) for i, p in enumerate(front.points)]
@@ -367,6 +373,10 @@ def write_pareto_results(problem: Any, out_dir: str | Path, *, points: int = 15,
                 "them with each law at its shortest feasible duration (same limits), "
                 "'dominance_at_paper_duration' with the laws at the paper's duration, "
                 "where they violate the residual-vibration limits",
+        "damage_measure": "the damage objective, the dominance and the figures use "
+                          "damage_miner (Miner sum of the move, rated-cycle equivalents); "
+                          "damage_normalized is the paper's DTN (a mean per cycle), kept "
+                          "for comparison with its Table II, not an objective",
     }
     paths.append(atomic_write_text(out / "pareto.json", dumps_json(summary) + "\n"))
     paths += plot_pareto(rows, CSV_COLUMNS, out)

@@ -93,3 +93,11 @@ def test_headline_the_front_dominates_every_law_under_the_same_limits(small_fron
     # front point may: there they are shorter than every feasible design.
     for name, ev in small_front.laws.items():
         assert not ev.feasible, name
+
+
+def test_unverified_optima_left_out_are_said(problem):
+    # On the reduced model the shortest move breaks the full model's residual velocity.
+    front = pareto_front(problem, points=2, model="reduced", max_evaluations=30)
+    assert all(p.verified for p in front.points)
+    assert "unverified optima left out" in front.status
+    assert "the shortest move: residual_velocity_m_s" in front.status

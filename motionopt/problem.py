@@ -156,7 +156,7 @@ class TableReader:
         unknown = sorted(set(self._table) - self._used)
         if unknown:
             key = unknown[0]
-            raise self.error(key, self._table[key], "no such key (unknown keys are rejected)")
+            raise self.error(key, self._table[key], "a known key (unknown keys are rejected)")
 
 
 # --------------------------------------------------------------------------- sections
@@ -406,7 +406,7 @@ class OptimizeParams:
     min_duration_s, max_duration_s : float
         Bounds of the move duration [s].
     collocation_degree : int
-        Radau collocation degree.
+        Radau collocation degree (3 to 9).
     collocation_interval_s : float
         Target length of a collocation interval [s].
     surrogate_highpass_hz : float
@@ -769,7 +769,7 @@ def _parse_optimize(r: TableReader) -> OptimizeParams:
             "settle_time_s": r.positive,
             "min_duration_s": r.positive,
             "max_duration_s": r.positive,
-            "collocation_degree": lambda k: r.integer(k, low=2, high=9),
+            "collocation_degree": lambda k: r.integer(k, low=3, high=9),
             "collocation_interval_s": lambda k: r.number(k, low=1e-3, high=1.0),
             "surrogate_highpass_hz": r.positive,
             **{key: (lambda k: r.positive(k) if r.has(k) else None)

@@ -101,6 +101,7 @@ BROKEN = [
     ("metrics.differentiator_length", 8, "odd"),
     ("metrics.jerk_signal", "drum", "one of"),
     ("optimize.max_jerk_m_s3", 0.0, "> 0"),
+    ("optimize.collocation_degree", 2, "an integer in 3..9"),
     ("optimize.max_velocity_m_s", "fast", "a number"),
     ("optimize.max_acceleration_m_s2", float("inf"), "finite"),
     ("unknown_section", {"a": 1}, "unknown keys"),

@@ -223,7 +223,9 @@ def _integrate_raw(
     t0 = float(trajectory.t_start_s)
     tf = t0 + float(trajectory.duration_s)
     n = int(math.floor((tf - t0) / sample_time_s + 1e-9))
-    uniform = t0 + sample_time_s * np.arange(1, n + 1)
+    # The last sample may land a rounding error beyond tf (t0 + n dt > tf): it is tf, or
+    # it would lie past the last integrated segment.
+    uniform = np.minimum(t0 + sample_time_s * np.arange(1, n + 1), tf)
     switches = stop_times(t0, tf, np.zeros(0), releases)
     breaks = stop_times(t0, tf, trajectory.breakpoints(), [])
     grid = np.unique(np.concatenate([[t0], uniform, switches, breaks, [tf]]))
@@ -240,7 +242,9 @@ def _integrate_raw(
     edges = np.concatenate([[t0], switches, [tf]])
     # Every segment's integrator writes straight into its rows of one C-ordered
     # (N + 1, nz) array (CasADi's (nz, N) layout), so nothing is stacked afterwards.
-    zs = np.empty((grid.size, scale.size))
+    # NaN, not np.empty: a row no segment writes fails the finiteness check below
+    # instead of passing uninitialised memory on as states.
+    zs = np.full((grid.size, scale.size), np.nan)
     zs[0] = (np.append(x0, 0.0) if pairs else np.asarray(x0, dtype=float)) / scale
     brakes = np.empty(grid.size)
     brakes[0] = brake_command([t0], releases)[0]
@@ -265,6 +269,9 @@ def _integrate_raw(
             return _RawIntegration(False, f"non-finite states after t = {a:.4f} s", grid,
                                    zs[: hi] * scale, np.zeros(0), keep, pairs)
         brakes[lo:hi] = brake
+    if not np.all(np.isfinite(zs)):
+        return _RawIntegration(False, "states missing or non-finite at some output times",
+                               grid, zs * scale, np.zeros(0), keep, pairs)
     zs *= scale  # back from the scaled states, in place
     return _RawIntegration(True, "ok", grid, zs, brakes, keep, pairs)
 

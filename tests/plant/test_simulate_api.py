@@ -27,6 +27,35 @@ class _BrokenReference(Trajectory):
         return np.array([0.0, 2.0])
 
 
+class _Hold(Trajectory):
+    """At rest from -0.5 s for a move window's 0.5 + 5.6 + 0.3 s: that sum is
+    6.3999999999999995 in floats, while the 3200th sample, -0.5 + 3200 * 0.002, is 5.9,
+    past the end."""
+
+    duration_s = 0.5 + 5.6 + 0.3
+    t_start_s = -0.5
+
+    def evaluate(self, t, xp):
+        zero = xp.zeros_like(t)
+        return 12.0 + zero, zero, zero, zero
+
+    def breakpoints(self):
+        return np.array([-0.5, 5.9])
+
+
+def test_last_sample_is_integrated_when_the_grid_rounds_past_the_end(problem):
+    # It used to be a row no integrator wrote: uninitialised memory as the final state.
+    tf = _Hold.t_start_s + _Hold.duration_s
+    assert _Hold.t_start_s + 3200 * 0.002 > tf
+    res = simulate(problem, _Hold(), model="reduced", sample_time_s=0.002)
+    assert res.success and res.t[-1] <= tf and res.t[-1] == pytest.approx(tf)
+    for v in res.signals.values():
+        assert np.all(np.isfinite(v))
+    # At rest the last sample repeats the one before (no jump from stale memory).
+    tq = res.signals["torque_gearbox_input_Nm"]
+    assert tq[-1] == pytest.approx(tq[-2], rel=1e-6)
+
+
 def test_result_grid_signals_and_summary(problem):
     cycle = DutyCycle(12.0, [Dwell(1.0), Move("modified_trapezoidal", 1.0, 2.0), Dwell(2.5)])
     res = simulate(problem, cycle, model="reduced", sample_time_s=0.005)

@@ -171,8 +171,9 @@ def collocation_optimum(problem: Any, case: MoveCase, spec: Any,
     # The requested bounds hold on the collocated JE and surrogate; the verification's
     # exact values may exceed them by a few percent, so they are backed off as well.
     bound_backoff: dict[str, float] = {}
-    sol, iters = None, 0
+    sol, iters, used = None, 0, {}
     for _ in range(BACKOFF_ROUNDS):
+        used = backoff | bound_backoff  # what this round is solved with (for the status)
         sol = raise_unless_solved(solver.solve(spec.tightened(bound_backoff), refs, start=sol,
                                                backoff=backoff), spec)
         iters += max(sol.iterations, 0)
@@ -187,7 +188,7 @@ def collocation_optimum(problem: Any, case: MoveCase, spec: Any,
                 table[name] = min(table.get(name, 0.0) + min(value, 0.9) + BACKOFF_MARGIN,
                                   0.9)
     sol = dataclasses.replace(sol, iterations=iters, solve_time_s=time.perf_counter() - t0)
-    return sol, backoff | bound_backoff
+    return sol, used
 
 
 def reference_scales(problem: Any, case: MoveCase) -> tuple[float, float, float]:

@@ -50,8 +50,10 @@ _NEWTON_MAX_ITER = 25
 #: error, not a failure (the equations' scaled terms are O(1e4) early in a solve).
 _NEWTON_FLOOR = 1e-7
 #: A chord step (an LU from an earlier point) that does not cut the residual by this
-#: factor turns the solve into Newton (a new LU at every iterate).
+#: factor turns the solve into Newton (a new LU at every iterate); so does the
+#: :data:`_CHORD_STEPS`-th chord step (a linear rate must not use up the iterations).
 _CHORD_RATE = 0.25
+_CHORD_STEPS = 6
 
 
 #: Positions of the rise and fall fractions in the design ``u``.
@@ -99,6 +101,8 @@ class _ColumnSplit:
     and its design columns (dense, for the sensitivities); both column sets ascending."""
 
     def __init__(self, sparsity: ca.Sparsity, iu: np.ndarray, iw: np.ndarray) -> None:
+        if not (np.all(np.diff(iu) > 0) and np.all(np.diff(iw) > 0)):
+            raise ParameterError("column split: design and state columns must be ascending")
         colind, rows = (np.asarray(v, dtype=np.int64) for v in sparsity.get_ccs())
         self.shape = (sparsity.size1(), sparsity.size2())
         col_of = np.repeat(np.arange(self.shape[1]), np.diff(colind))
@@ -220,7 +224,8 @@ class ReducedSpaceSolver:
                 lu, dgdu = self._factor(x, pval)
                 self.state_solves += 1
                 return x, lu, dgdu
-            if len(history) > 1 and history[-1] > _CHORD_RATE * history[-2]:
+            if (len(history) > 1 and history[-1] > _CHORD_RATE * history[-2]) or \
+                    len(history) > _CHORD_STEPS:
                 newton = True
             if newton and not fresh:
                 lu, _ = self._factor(x, pval)
@@ -324,6 +329,9 @@ class ReducedSpaceSolver:
         excess = u[_R] + u[_F] - 0.5
         if excess <= 0.0:
             return self._evaluate(u, pval)
+        # The nearest point of the edge. It may lie just outside the box (f < 0.01 when
+        # r is at 0.5) but is a member of the family (f >= 0.005 > 0); moving only r
+        # instead, to keep f in its box, stalls SLSQP on the time optimum (at f = 0.01).
         edge = u.copy()
         edge[_R] -= 0.5 * excess
         edge[_F] -= 0.5 * excess

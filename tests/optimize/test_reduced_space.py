@@ -60,6 +60,15 @@ def test_gradients_match_differences_of_newton_solved_trajectories(solver, refs)
         fm = solver._evaluate(um, pval).f
         fd = (fp - fm) / (2 * h)
         assert pt.df[k] == pytest.approx(fd, rel=2e-3, abs=1e-6), k
+    # The constraint rows too (through the inequality Jacobian's column split).
+    rows = np.flatnonzero(~np.isin(solver._row_names, ["epsilon"]))[::7]
+    for k in (0, 1, 3):
+        up, um = u.copy(), u.copy()
+        up[k] += 1e-5
+        um[k] -= 1e-5
+        fd = (solver._evaluate(up, pval).g - solver._evaluate(um, pval).g) / 2e-5
+        np.testing.assert_allclose(pt.dg[rows, k], fd[rows], rtol=2e-3,
+                                   atol=1e-5 * max(1.0, np.max(np.abs(fd[rows]))))
 
 
 def test_buffered_jacobian_splits_like_the_sparse_matrix(solver, refs):
@@ -86,13 +95,17 @@ def test_chord_newton_reaches_the_newton_solution(solver, refs):
     u_b = u.copy()
     u_b[0] *= 0.97
     u_b[3] = 0.6
+    before = solver.factorizations
     x_newton, _, du_newton = solver.solve_states(u_b, x_a, pval)
+    newton_lus = solver.factorizations - before
     before = solver.factorizations
     x_chord, _, du_chord = solver.solve_states(u_b, x_a, pval, lu=lu_a)
+    chord_lus = solver.factorizations - before
     assert np.max(np.abs(solver._residual(x_chord, pval))) < 1e-7
     np.testing.assert_allclose(x_chord, x_newton, rtol=0, atol=1e-7)
     np.testing.assert_allclose(du_chord, du_newton, rtol=1e-6, atol=1e-9)
-    assert solver.factorizations - before >= 1  # the sensitivities' LU, at the solution
+    # The stale LU was used: fewer factorisations than Newton from the same start.
+    assert 1 <= chord_lus < newton_lus
 
 
 def test_designs_beyond_the_family_edge_are_extended_linearly(solver, refs):

@@ -33,6 +33,7 @@ def test_bad_specs_raise(kwargs):
 def test_unmet_bounds_and_tightening():
     spec = objective_spec("time", max_jerk_energy=0.1, max_damage=0.02)
     assert spec.unmet_bounds(5.0, 0.1, 0.02) == {}
+    assert spec.unmet_bounds(5.0, 0.1 * (1 + 1e-12), 0.02) == {}  # rounding, not excess
     over = spec.unmet_bounds(5.0, 0.103, float("nan"))
     assert over["max_jerk_energy"] == pytest.approx(0.03)
     assert over["max_damage"] == math.inf

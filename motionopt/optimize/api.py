@@ -17,7 +17,7 @@ from motionopt.optimize.spec import objective_spec
 from motionopt.optimize.window import MoveCase, move_case
 
 __all__ = ["OptimumResult", "optimize_move", "reference_scales", "METHODS", "collocation_optimum",
-           "limit_excess"]
+           "limit_excess", "surrogate_agrees"]
 
 METHODS: tuple[str, ...] = ("blackbox", "collocation")
 
@@ -73,8 +73,7 @@ class OptimumResult:
         if not v.success:
             return [f"verification failed: {v.status}"]
         out = [*v.violations, *self.unmet_bounds]
-        if not (v.damage_miner > 0 and abs(v.damage_surrogate - v.damage_miner)
-                <= SURROGATE_TOLERANCE * v.damage_miner):
+        if not surrogate_agrees(v):
             out.append(f"surrogate damage off the exact damage by more than "
                        f"{100 * SURROGATE_TOLERANCE:g} %")
         return out
@@ -107,6 +106,13 @@ class OptimumResult:
         }
 
 
+def surrogate_agrees(v: DesignEvaluation) -> bool:
+    """The surrogate is within :data:`SURROGATE_TOLERANCE` of the exact Miner damage."""
+    return bool(v.success and v.damage_miner > 0
+                and abs(v.damage_surrogate - v.damage_miner)
+                <= SURROGATE_TOLERANCE * v.damage_miner)
+
+
 #: Rounds of collocation -> full simulation -> back-off before giving up.
 BACKOFF_ROUNDS = 4
 #: Extra margin added to each measured excess [fraction of the limit].
@@ -137,7 +143,7 @@ def _describe(backoff: dict[str, float]) -> str:
 
 def collocation_optimum(problem: Any, case: MoveCase, spec: Any,
                         refs: tuple[float, float, float], start: FamilyParams, model: str
-                        ) -> tuple[Any, dict[str, float]]:
+                        ) -> tuple[Any, dict[str, float], DesignEvaluation]:
     """Radau collocation optimum whose full-model simulation meets every limit.
 
     The collocation (on ``model``) is solved in the design space
@@ -150,9 +156,10 @@ def collocation_optimum(problem: Any, case: MoveCase, spec: Any,
 
     Returns
     -------
-    (CollocationSolution, dict)
+    (CollocationSolution, dict, DesignEvaluation)
         The last solution (its ``solve_time_s`` and ``iterations`` summed over the
-        rounds, including the build) and the back-off used.
+        rounds, including the build), the back-off it was solved with, and its
+        full-model evaluation.
 
     Raises
     ------
@@ -188,7 +195,7 @@ def collocation_optimum(problem: Any, case: MoveCase, spec: Any,
                 table[name] = min(table.get(name, 0.0) + min(value, 0.9) + BACKOFF_MARGIN,
                                   0.9)
     sol = dataclasses.replace(sol, iterations=iters, solve_time_s=time.perf_counter() - t0)
-    return sol, used
+    return sol, used, ev
 
 
 def reference_scales(problem: Any, case: MoveCase) -> tuple[float, float, float]:
@@ -250,10 +257,11 @@ def optimize_move(
             # The full model's collocation equations are too nonlinear in the design for
             # Newton far from their solution: start the full-model search at the
             # reduced model's collocation optimum (said so in the status).
-            warm, backoff = collocation_optimum(problem, case, spec, refs, start, "reduced")
+            warm, backoff, _ = collocation_optimum(problem, case, spec, refs, start,
+                                                   "reduced")
             start, evals, wall = warm.params, warm.iterations, warm.solve_time_s
             status = f"warm start: reduced-model collocation ({warm.status}); full model: "
-        sol, backoff = collocation_optimum(problem, case, spec, refs, start, model)
+        sol, backoff, ver = collocation_optimum(problem, case, spec, refs, start, model)
         params, evals, wall = sol.params, evals + sol.iterations, wall + sol.solve_time_s
         status += sol.status + (f"; limits backed off {_describe(backoff)}" if backoff else "")
         ok = True
@@ -262,16 +270,15 @@ def optimize_move(
                                max_evaluations=max_evaluations)
         params, status, evals, wall, ok = (bb.params, bb.status, bb.evaluations,
                                            bb.wall_time_s, bb.success)
-    ver = evaluate_design(problem, case, params, "full")
+        # On the full model the search's best evaluation is the verification already.
+        ver = bb.evaluation if model == "full" else evaluate_design(problem, case, params,
+                                                                     "full")
     unmet = (tuple(spec.unmet_bounds(ver.cycle_time_s, ver.jerk_energy_normalized,
                                      ver.damage_miner)) if ver.success else ())
-    close = (ver.success and ver.damage_miner > 0
-             and abs(ver.damage_surrogate - ver.damage_miner)
-             <= SURROGATE_TOLERANCE * ver.damage_miner)
     return OptimumResult(
         success=ok,
         status=status,
-        verified=bool(ver.success and ver.feasible and close and not unmet),
+        verified=bool(ver.success and ver.feasible and surrogate_agrees(ver) and not unmet),
         params=params,
         verification=ver,
         method=method,

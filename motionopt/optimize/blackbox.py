@@ -70,13 +70,12 @@ class BlackBoxResult:
     history: np.ndarray
 
 
-def scalarise(ev: DesignEvaluation, spec: ObjectiveSpec, refs: tuple[float, float, float],
-              damage_key: str = "damage_miner") -> float:
+def scalarise(ev: DesignEvaluation, spec: ObjectiveSpec, refs: tuple[float, float, float]
+              ) -> float:
     """``w_t T/T_ref + w_j JE/JE_ref + w_d D/D_ref`` of an exact evaluation."""
     w = spec.weights
-    d = getattr(ev, damage_key)
     return (w[0] * ev.cycle_time_s / refs[0] + w[1] * ev.jerk_energy_normalized / refs[1]
-            + w[2] * d / refs[2])
+            + w[2] * ev.damage_miner / refs[2])
 
 
 def margin_count(problem: Any) -> int:

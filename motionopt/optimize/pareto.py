@@ -115,7 +115,8 @@ LAWS: tuple[str, ...] = ("constant_acceleration", "modified_trapezoidal",
 
 
 def shortest_feasible_law(problem: Any, case: Any, law: str, *, model: str = "full",
-                          step: float = 0.01, max_factor: float = 2.0
+                          step: float = 0.01, max_factor: float = 2.0,
+                          at_reference: DesignEvaluation | None = None
                           ) -> tuple[Any, DesignEvaluation]:
     """The shortest duration at which ``law`` meets every ``[optimize]`` limit.
 
@@ -123,6 +124,12 @@ def shortest_feasible_law(problem: Any, case: Any, law: str, *, model: str = "fu
     then bisection between the last infeasible and the first feasible duration to 0.1 %
     (residual vibration is not monotone in T, so the scan, not bisection alone, decides
     which feasible window is the first).
+
+    Parameters
+    ----------
+    at_reference : DesignEvaluation, optional
+        The law's evaluation at the comparison duration on ``model``, when the caller
+        has it (the scan's first point is then not simulated again).
 
     Returns
     -------
@@ -137,6 +144,8 @@ def shortest_feasible_law(problem: Any, case: Any, law: str, *, model: str = "fu
 
     def at(T: float) -> tuple[Any, DesignEvaluation]:
         params = law_parameters(law, T, ref.blend_fraction, ref.cruise_fraction)
+        if T == case.reference_duration_s and at_reference is not None:
+            return params, at_reference
         return params, evaluate_design(problem, case, params, model)
 
     t0 = case.reference_duration_s
@@ -227,7 +236,7 @@ def pareto_front(
                                 ref.cruise_fraction)
         laws[law] = evaluate_design(problem, case, params, "full")
         try:
-            lp, lev = shortest_feasible_law(problem, case, law)
+            lp, lev = shortest_feasible_law(problem, case, law, at_reference=laws[law])
         except SolverError:
             tick()
             tick()

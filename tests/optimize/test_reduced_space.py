@@ -141,7 +141,7 @@ def test_backoff_is_validated(solver):
 
 def test_time_optimum_is_verified_and_beats_the_black_box(problem, case, start, refs, solver):
     spec = objective_spec("time")
-    sol, backoff = collocation_optimum(problem, case, spec, refs, start, "reduced")
+    sol, backoff, _ = collocation_optimum(problem, case, spec, refs, start, "reduced")
     assert sol.success
     ev = evaluate_design(problem, case, sol.params, "full")
     assert ev.feasible, ev.violations

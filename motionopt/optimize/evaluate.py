@@ -192,7 +192,8 @@ def evaluate_trajectory(
     vratio = float(np.max(s["voltage_limit_ratio"][w]))
     speed = float(np.max(np.abs(s["motor_speed_rad_s"][w])))
     tension = float(np.min(s["wire_tension_N"][w]))
-    tq_peak = float(np.max(np.abs(s[torque_key][w])))
+    # The gearbox limit is on the gearbox input, whichever torque fatigue is counted on.
+    tq_peak = float(np.max(np.abs(s["torque_gearbox_input_Nm"][w])))
     o = problem.optimize
     checks = {
         "current_A": current <= problem.plant.drive.current_limit_A,

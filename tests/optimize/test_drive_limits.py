@@ -57,3 +57,29 @@ def test_unreachable_speed_limit_is_infeasible_and_named(problem, case):
     with pytest.raises(SolverError, match="infeasible.*reference_velocity_m_s"):
         optimize_move(_limited(problem, max_velocity_m_s=v_low), objective="time",
                       model="reduced", max_evaluations=20)
+
+
+def test_gearbox_limit_is_checked_on_the_gearbox_torque_whatever_fatigue_counts(problem, case):
+    """With fatigue counted on the motor's air-gap torque (larger here than the gearbox
+    input: it also accelerates the rotors), the gearbox limit still reads the gearbox."""
+    import numpy as np
+
+    from motionopt.optimize.family import FamilyTrajectory
+    from motionopt.optimize.window import MoveWindow
+    from motionopt.plant.simulate import simulate
+
+    design = FamilyParams(case.reference_duration_s, 0.125, 0.125, 0.0, 0.0)
+    sim = simulate(problem, MoveWindow(FamilyTrajectory(case.displacement_m, design,
+                                                        x0=case.start_position_m), case),
+                   model="reduced")
+    gearbox, motors = (float(np.max(np.abs(sim.signals[k])))
+                       for k in ("torque_gearbox_input_Nm", "torque_em_Nm"))
+    assert motors > gearbox * 1.05
+    motor = dataclasses.replace(problem, fatigue=dataclasses.replace(problem.fatigue,
+                                                                     torque_signal="motor"))
+    between = _limited(motor, max_gearbox_torque_Nm=0.5 * (gearbox + motors))
+    assert "torque_gearbox_input_Nm" not in evaluate_design(between, case, design,
+                                                            "reduced").violations
+    below = _limited(motor, max_gearbox_torque_Nm=0.98 * gearbox)
+    assert "torque_gearbox_input_Nm" in evaluate_design(below, case, design,
+                                                        "reduced").violations

@@ -69,7 +69,6 @@ from motionopt.optimize.family import (
     FamilyParams,
     FamilyTrajectory,
     amplitude,
-    family_peaks,
     shape_at,
     shape_totals,
 )
@@ -82,6 +81,7 @@ from motionopt.optimize.spec import ObjectiveSpec
 from motionopt.optimize.surrogate import (
     excursion_damage,
     highpass_matrices,
+    highpass_states,
     oscillation_density,
 )
 from motionopt.optimize.window import MoveCase, MoveWindow, oscillation_energy
@@ -96,7 +96,6 @@ __all__ = [
     "MoveCollocation",
     "reference_at",
     "reference_jerk_at",
-    "peaks_of",
     "raise_unless_solved",
     "segment_durations",
 ]
@@ -432,14 +431,9 @@ class MoveCollocation:
         times, _ = self.point_times(params.as_array())
         tp = np.asarray(times, dtype=float)
         xs = np.vstack([np.interp(tp, sim["t"], row) for row in sim["xs"]])
-        from scipy.signal import lsim
-
-        f, g = highpass_matrices(self.st.highpass_hz)
         w = sim["t"] >= -1e-12
         tq = sim["torque"][w]
-        sys = (f, g[:, None], np.eye(2), np.zeros((2, 1)))
-        _, zf, _ = lsim(sys, U=tq, T=sim["t"][w], X0=[tq[0], 0.0], interp=True)
-        zf = np.atleast_2d(zf)
+        zf = highpass_states(sim["t"][w], tq, self.st.highpass_hz)
         filt = np.vstack([np.interp(tp, sim["t"][w], zf[:, i]) for i in range(2)])
         tq_pts = np.interp(tp, sim["t"][w], tq)
         return self._pack(params, xs, filt, float(np.max(tq_pts)), float(np.min(tq_pts)))
@@ -587,7 +581,6 @@ class MoveCollocation:
         ydot = tq_rate - fdot[0, :]
         osc_terms = ca.vec(wq * oscillation_density(tq_row, tq_row - filt[0, :], ydot, self.st,
                                                     CASADI))
-        self._sum_scales = (0.1, 1e-3)
         for cum, terms, sc in ((cum_j, je_terms, 0.1), (cum_o, osc_terms, 1e-3)):
             prev = ca.vertcat(0.0, cum[:-1])
             add((cum - prev - terms) / sc, 0.0, 0.0, "running_sums")
@@ -601,22 +594,25 @@ class MoveCollocation:
         add((tq_row - trough) / ts, 0.0, np.inf, "epigraph")
         add(ca.vertcat(peak - tq0, tq0 - trough) / ts, 0.0, np.inf, "epigraph")
 
+        self._groups: dict[str, tuple[Any, float, float | None]] = {}
+
+        def add_limit(expr: Any, lo: float, hi: float, name: str, mag: float) -> None:
+            # A named limit: its rows scaled by ``mag``, its unscaled value kept for
+            # the binding report.
+            add(expr / mag, lo / mag, hi / mag, name)
+            self._groups[name] = (expr, lo, hi)
+
         # Path limits, scaled by their magnitudes.
         lo, hi = self.output_limits()
-        self._groups: dict[str, tuple[Any, float, float | None]] = {}
         for k, name in enumerate(self.constrained_outputs()):
-            row = cons[k, :]
             finite = [abs(v) for v in (lo[k], hi[k]) if np.isfinite(v)]
-            mag = float(max([*finite, 1.0]))
-            add(row / mag, lo[k] / mag, hi[k] / mag, name)
-            self._groups[name] = (row, lo[k], hi[k])
+            add_limit(cons[k, :], lo[k], hi[k], name, float(max([*finite, 1.0])))
 
         # The drive's limits on the reference's peaks, where the problem sets them.
         ref_rows = (ref_mat[1, :], ref_mat[2, :],
                     ca.horzcat(*[j.T for j in self.reference_jerk(q, CASADI)]))
         for name, k, limit in reference_limits(problem):
-            add(ref_rows[k] / limit, -1.0, 1.0, name)
-            self._groups[name] = (ref_rows[k], -limit, limit)
+            add_limit(ref_rows[k], -limit, limit, name, limit)
 
         # End of the move.
         ie = self.move_end_index()
@@ -625,15 +621,12 @@ class MoveCollocation:
         o = self.opt
         pos_err = xe[ix] - self.case.target_position_m
         e_osc = oscillation_energy(problem.plant, xe[ix], xe[iw], xe[iv])
-        add(pos_err / o.final_position_tolerance_m, -1.0, 1.0, "final_position_m")
-        add(xe[iv] / o.residual_velocity_m_s, -1.0, 1.0, "residual_velocity_m_s")
-        add(e_osc / o.residual_vibration_energy_J, -np.inf, 1.0, "residual_vibration_energy_J")
-        self._groups["final_position_m"] = (pos_err, -o.final_position_tolerance_m,
-                                            o.final_position_tolerance_m)
-        self._groups["residual_velocity_m_s"] = (xe[iv], -o.residual_velocity_m_s,
-                                                 o.residual_velocity_m_s)
-        self._groups["residual_vibration_energy_J"] = (e_osc, -np.inf,
-                                                       o.residual_vibration_energy_J)
+        for expr, lim, lower, name in (
+            (pos_err, o.final_position_tolerance_m, True, "final_position_m"),
+            (xe[iv], o.residual_velocity_m_s, True, "residual_velocity_m_s"),
+            (e_osc, o.residual_vibration_energy_J, False, "residual_vibration_energy_J"),
+        ):
+            add_limit(expr, -lim if lower else -np.inf, lim, name, lim)
         add(qv[1] + qv[2], -np.inf, 0.5, "rise_plus_fall")
 
         # Epsilon constraints (an absent bound is passed as a large number).
@@ -660,14 +653,13 @@ class MoveCollocation:
             lbx[i], ubx[i] = PARAMETER_BOUNDS[key]
         limit = self.opt.max_gearbox_torque_Nm
         for key in ("peak", "trough"):
-            k = self._offset(key)
+            k = self.variable_slices()[key].start
             lbx[k] = (-limit - self._tq_center) / self._tq_scale
             ubx[k] = (limit - self._tq_center) / self._tq_scale
         self._lbx, self._ubx = lbx, ubx
         self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
         gvec = ca.vertcat(*g)
         self._gblocks = tuple(blocks)
-        self._gfun = ca.Function("g", [xvec, pvec], [gvec])
         self._nlp = {"x": xvec, "p": pvec, "f": objective, "g": gvec}
         self._ipopt: Any = None
         self._fg = ca.Function("fg", [xvec, pvec], [objective, gvec])
@@ -679,24 +671,6 @@ class MoveCollocation:
         self._expr_names = list(exprs)
         self._eval = ca.Function("evaluate", [xvec, pvec], list(exprs.values()))
         self._tq0 = tq0
-
-    def violations(self, x: np.ndarray, p: np.ndarray) -> dict[str, float]:
-        """Largest scaled violation of each constraint block at ``(x, p)`` (0 if met)."""
-        gv = np.asarray(self._gfun(x, p)).ravel()
-        over = np.maximum(self._lbg - gv, gv - self._ubg)
-        out: dict[str, float] = {}
-        for name, a, b in self._gblocks:
-            out[name] = max(out.get(name, 0.0), float(np.max(over[a:b], initial=0.0)))
-        return out
-
-    def _offset(self, key: str) -> int:
-        """Index of the first entry of variable ``key`` in the flat vector."""
-        k = 0
-        for name, shape in self._layout:
-            if name == key:
-                return k
-            k += int(np.prod(shape))
-        raise KeyError(key)
 
     def _with_sums(self, init: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """``init`` completed with the running sums consistent with its states."""
@@ -755,11 +729,6 @@ class MoveCollocation:
             self._ipopt = ca.nlpsol("move", "ipopt", self._nlp,
                                     {"print_time": False, "ipopt": dict(_IPOPT_OPTIONS)})
         return self._ipopt
-
-    @property
-    def guess_params(self) -> FamilyParams:
-        """The design the grid was sized for and the states are scaled by."""
-        return self._guess_sim["params"]
 
     @property
     def blocks(self) -> tuple[tuple[str, int, int], ...]:
@@ -920,13 +889,6 @@ def _sparse_dm(dense: np.ndarray) -> ca.DM:
     cols, rows = np.nonzero(dense.T)  # column-major: the order CasADi stores nonzeros
     return ca.DM(ca.Sparsity.triplet(dense.shape[0], dense.shape[1], rows.tolist(),
                                      cols.tolist()), dense[rows, cols])
-
-
-def peaks_of(case: MoveCase, params: FamilyParams) -> dict[str, float]:
-    """Peak velocity, acceleration and jerk of a design (its drive limits)."""
-    pk = family_peaks(case.displacement_m, params)
-    return {"v_max_m_s": pk.velocity_m_s, "a_max_m_s2": pk.acceleration_m_s2,
-            "j_max_m_s3": pk.jerk_m_s3}
 
 
 def raise_unless_solved(sol: CollocationSolution, spec: ObjectiveSpec) -> CollocationSolution:

@@ -171,9 +171,7 @@ class ReducedSpaceSolver:
         self._warm: np.ndarray | None = None
         self._dwdu: np.ndarray | None = None
         self._lu: Any = None
-        self.newton_iterations = 0
         self.factorizations = 0
-        self.state_solves = 0
 
     # ------------------------------------------------------------------ states
 
@@ -222,7 +220,6 @@ class ReducedSpaceSolver:
                 break
             if history[-1] < _NEWTON_TOL:
                 lu, dgdu = self._factor(x, pval)
-                self.state_solves += 1
                 return x, lu, dgdu
             if (len(history) > 1 and history[-1] > _CHORD_RATE * history[-2]) or \
                     len(history) > _CHORD_STEPS:
@@ -230,7 +227,6 @@ class ReducedSpaceSolver:
             if newton and not fresh:
                 lu, _ = self._factor(x, pval)
                 fresh = True
-            self.newton_iterations += 1
             dw = lu.solve(-r)
             merit = float(r @ r)
             step = 1.0
@@ -245,7 +241,6 @@ class ReducedSpaceSolver:
             else:
                 if fresh and history[-1] < _NEWTON_FLOOR:
                     lu, dgdu = self._factor(x, pval)
-                    self.state_solves += 1
                     return x, lu, dgdu
                 if fresh:
                     break
@@ -308,7 +303,12 @@ class ReducedSpaceSolver:
     # ------------------------------------------------------------------ design
 
     def _evaluate(self, u: np.ndarray, pval: np.ndarray) -> _Point:
-        x, lu, dgdu = self._states_with_continuation(u, pval)
+        return self._point_at(*self._states_with_continuation(u, pval), pval)
+
+    def _point_at(self, x: np.ndarray, lu: Any, dgdu: np.ndarray, pval: np.ndarray
+                  ) -> _Point:
+        """Objective, constraints and their design gradients at the solved point ``x``
+        (``lu``, ``dgdu`` from :meth:`solve_states` there); it becomes the warm start."""
         f, gin, gf, jg = self._outer(x, pval)
         dwdu = -lu.solve(dgdu)
         self._warm, self._dwdu, self._lu = x, dwdu, lu
@@ -389,10 +389,11 @@ class ReducedSpaceSolver:
         t0 = time.perf_counter()
         x0 = (nlp.initial_point(start) if isinstance(start, CollocationSolution | None)
               else np.asarray(start, dtype=float).copy())
-        self._warm, self._lu, _ = self.solve_states(
-            np.clip(x0[self.iu], self.lbu, self.ubu), x0, pval)
-        self._dwdu = None
-        cache: dict[bytes, _Point] = {}
+        x_start, lu, dgdu = self.solve_states(np.clip(x0[self.iu], self.lbu, self.ubu), x0,
+                                              pval)
+        # SLSQP's first call is at the start design: its point is the one just solved.
+        start_point = self._point_at(x_start, lu, dgdu, pval)
+        cache: dict[bytes, _Point] = {x_start[self.iu].tobytes(): start_point}
 
         def point(u: np.ndarray) -> _Point:
             key = np.asarray(u, dtype=float).tobytes()

@@ -62,6 +62,7 @@ __all__ = [
     "excursion_damage",
     "oscillation_density",
     "highpass_matrices",
+    "highpass_states",
     "highpass_filter",
     "damage_surrogate",
 ]
@@ -178,18 +179,28 @@ def highpass_matrices(highpass_hz: float) -> tuple[np.ndarray, np.ndarray]:
     return f, g
 
 
-def highpass_filter(t: np.ndarray, torque: np.ndarray, highpass_hz: float) -> tuple:
-    """High-pass ``y`` of a sampled torque and its derivative ``y'`` (exact for FOH input).
+def highpass_states(t: np.ndarray, torque: np.ndarray, highpass_hz: float) -> np.ndarray:
+    """States ``z`` (shape (n, 2); ``z0`` the low-pass torque) of the filter of
+    :func:`highpass_matrices` on a sampled torque, exact for FOH input.
 
     The filter starts at rest on the first sample (the move starts at rest).
     """
     from scipy.signal import lsim
 
     f, g = highpass_matrices(highpass_hz)
-    sys = (f, g[:, None], np.array([[1.0, 0.0]]), np.zeros((1, 1)))
-    z0 = np.array([torque[0], 0.0])
-    _, low, states = lsim(sys, U=torque, T=t, X0=z0, interp=True)
-    y = torque - low
+    sys = (f, g[:, None], np.eye(2), np.zeros((2, 1)))
+    _, _, states = lsim(sys, U=torque, T=t, X0=np.array([torque[0], 0.0]), interp=True)
+    return np.atleast_2d(states)
+
+
+def highpass_filter(t: np.ndarray, torque: np.ndarray, highpass_hz: float) -> tuple:
+    """High-pass ``y`` of a sampled torque and its derivative ``y'`` (exact for FOH input).
+
+    The filter starts at rest on the first sample (the move starts at rest).
+    """
+    f, g = highpass_matrices(highpass_hz)
+    states = highpass_states(t, torque, highpass_hz)
+    y = torque - states[:, 0]
     zdot = states @ f.T + np.outer(torque, g)
     tdot = np.gradient(torque, t)
     return y, tdot - zdot[:, 0]

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from motionopt.optimize.family import FamilyParams, FamilyTrajectory, family_peaks
+from motionopt.optimize.family import FamilyParams, FamilyTrajectory
 from motionopt.optimize.surrogate import SurrogateSettings, damage_surrogate
 from motionopt.optimize.window import MoveCase, MoveWindow, oscillation_energy
 from motionopt.problem import REFERENCE_LIMIT_KEYS
@@ -139,10 +139,7 @@ def evaluate_design(
 ) -> DesignEvaluation:
     """Simulate a family member and compute its exact metrics."""
     traj = FamilyTrajectory(case.displacement_m, params, x0=case.start_position_m)
-    pk = family_peaks(case.displacement_m, params)
-    return evaluate_trajectory(
-        problem, case, traj, model, peaks=(pk.velocity_m_s, pk.acceleration_m_s2, pk.jerk_m_s3)
-    )
+    return evaluate_trajectory(problem, case, traj, model)
 
 
 def evaluate_trajectory(
@@ -150,15 +147,21 @@ def evaluate_trajectory(
     case: MoveCase,
     move: Any,
     model: str = "full",
-    peaks: tuple[float, float, float] | None = None,
 ) -> DesignEvaluation:
-    """Simulate any one-move reference starting at t = 0 and compute its exact metrics."""
+    """Simulate any one-move reference starting at t = 0 and compute its exact metrics.
+
+    The reference's peaks (v_max, a_max, j_max) are its own exact ``peaks()`` where it
+    has one (the family and the free-form moves), else the largest of 2001 samples.
+    """
     from motionopt.errors import DataError
     from motionopt.metrics import evaluate_fatigue, jerk_energy
     from motionopt.plant.simulate import fatigue_torque_output, simulate
 
     T = float(move.duration_s)
-    if peaks is None:
+    if hasattr(move, "peaks"):
+        pk = move.peaks()
+        peaks = (pk.velocity_m_s, pk.acceleration_m_s2, pk.jerk_m_s3)
+    else:
         kin = move.sample(np.linspace(0.0, T, 2001))
         peaks = tuple(float(np.max(np.abs(a))) for a in (kin.velocity, kin.acceleration,
                                                          kin.jerk))

@@ -341,9 +341,9 @@ def family_peaks(h: float, params: FamilyParams) -> FamilyPeaks:
     T, r, f, s, c = params.as_array()
     v_tot, p_tot = shape_totals(r, f, s)
     d = 2.0 * (1.0 - c) ** 2 * p_tot + c * (1.0 - c) * v_tot
-    ramp_len = min(x for x in (r, f) if x > 0.0) if max(r, f) > 0.0 else 0.0
-    step = min(r, f) <= 0.0
-    jerk = math.inf if step else _max_ramp_slope(s) / (ramp_len * (1.0 - c) * d)
+    # A zero-length ramp is a step in acceleration: unbounded jerk.
+    ramp = min(r, f)
+    jerk = math.inf if ramp <= 0.0 else _max_ramp_slope(s) / (ramp * (1.0 - c) * d)
     return FamilyPeaks(
         velocity_m_s=abs(h) * float((1.0 - c) * v_tot / d) / T,
         acceleration_m_s2=abs(h) / (d * T**2),

@@ -548,10 +548,9 @@ def freeform_optimize(
             return None
 
     def evaluate(params: FreeformParams) -> DesignEvaluation:
-        traj = FreeformTrajectory(h, params, x0=case.start_position_m)
-        pk = traj.peaks()
-        return evaluate_trajectory(problem, case, traj, model,
-                                   peaks=(pk.velocity_m_s, pk.acceleration_m_s2, pk.jerk_m_s3))
+        return evaluate_trajectory(problem, case,
+                                   FreeformTrajectory(h, params, x0=case.start_position_m),
+                                   model)
 
     def box(y: np.ndarray) -> list[float]:
         return [y[0] * t_scale - t_lo, t_hi - y[0] * t_scale]

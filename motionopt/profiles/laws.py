@@ -325,7 +325,6 @@ def evaluate_law_unchecked(
     return move_from_shape(tau, h, T, c, x0, (g, gp, g1, g2), vend, xend, xp)
 
 
-
 def move_from_shape(
     tau: Any,
     h: Any,
@@ -365,6 +364,7 @@ def move_from_shape(
     x = xp.where(before, x0, xp.where(after, x0 + h, x))
     v, a, j = (xp.where(before, 0.0, xp.where(after, 0.0, q)) for q in (v, a, j))
     return x, v, a, j
+
 
 def law_kinematics(
     law: str,

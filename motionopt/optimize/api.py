@@ -6,12 +6,13 @@
   free-form reference (:class:`motionopt.optimize.collocation.MoveNLP`, built once per
   problem and move and cached), solved by IPOPT on the NLP model
   (:mod:`motionopt.optimize.nlp_model`). Its optimum is simulated on the full plant;
-  each limit (and requested bound) the simulation exceeds is tightened in the NLP by the
-  measured excess plus :data:`BACKOFF_MARGIN` and the NLP solved again, warm, at most
-  :data:`BACKOFF_ROUNDS` times. A solve that fails is retried from the nearest verified
-  optimum the caller offers, then from a law guess; if every start fails the search
-  raises :class:`~motionopt.errors.SolverError` with IPOPT's status and the binding
-  limits.
+  when it exceeds a limit (or a requested bound), each limit the NLP could push past
+  the full model's is tightened in the NLP by the model's error there (the full model's
+  value minus the NLP's, :func:`next_backoff`) plus :data:`BACKOFF_MARGIN` and the NLP
+  solved again, warm, at most :data:`BACKOFF_ROUNDS` times. A solve that fails is
+  retried from the nearest verified optimum the caller offers, then from a law guess;
+  if every start fails the search raises :class:`~motionopt.errors.SolverError` with
+  IPOPT's status and the binding limits.
 - ``"blackbox"``: COBYLA over the profile family with the simulation in the loop
   (:mod:`motionopt.optimize.blackbox`): the profiles a drive's own generator can run.
 
@@ -34,6 +35,7 @@ from motionopt.optimize.evaluate import (
     evaluate_design,
     evaluate_trajectory,
     limit_margins,
+    limit_values,
 )
 from motionopt.optimize.family import FamilyParams, FamilyTrajectory, law_parameters
 from motionopt.optimize.freeform import (
@@ -46,8 +48,8 @@ from motionopt.optimize.spec import ObjectiveSpec, objective_spec
 from motionopt.optimize.window import MoveCase, move_case
 
 __all__ = ["OptimumResult", "optimize_move", "reference_scales", "METHODS", "move_nlp",
-           "limit_excess", "surrogate_agrees", "BACKOFF_ROUNDS", "BACKOFF_MARGIN",
-           "law_guesses"]
+           "limit_excess", "next_backoff", "surrogate_agrees", "BACKOFF_ROUNDS",
+           "BACKOFF_MARGIN", "law_guesses"]
 
 METHODS: tuple[str, ...] = ("collocation", "blackbox")
 
@@ -58,9 +60,11 @@ MIN_EVALUATIONS = 7
 SURROGATE_TOLERANCE = 0.10
 
 #: Rounds of NLP solve -> full simulation -> back-off before giving up. A warm round
-#: costs 5-15 IPOPT iterations and one full simulation. (The case study's time optimum
-#: with the inertia feedforward, 3.31 s, exceeds a new limit in round 4, the residual
-#: vibration energy, and met it in round 6; min-JE and min-damage points take 1-2.)
+#: costs 5-60 IPOPT iterations and one full simulation. (With the back-off by the model's
+#: error (:func:`next_backoff`) the time optima of the case study, feedforward on and off,
+#: and of the second test machine verify in round 2, min-JE and min-damage points in
+#: round 1-2; backing off by the excess alone took the case study's 3.31 s time optimum
+#: 8 rounds, its limits exceeded one after another.)
 BACKOFF_ROUNDS = 8
 #: Extra margin added to each measured excess [fraction of the limit], doubled each time
 #: the same limit is exceeded again.
@@ -486,7 +490,8 @@ class _Loop:
 
 def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
                   first: Any) -> _Loop:
-    """Solve, verify on the full model, tighten what it exceeds, solve again (warm)."""
+    """Solve, verify on the full model, tighten the limits by the model's error there
+    (:func:`next_backoff`) and the JE and D bounds by theirs, solve again (warm)."""
     backoff: dict[str, float] = {}
     used: dict[str, float] = {}
     repeats: dict[str, int] = {}
@@ -514,14 +519,8 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
                                  ev.damage_miner)
         if not excess and not over:
             break
-        for name, value in excess.items():
-            # The model's error at a limit moves a little with the move itself (measured:
-            # +-2 % of the residual velocity from round to round on an aggressive time
-            # optimum): a limit exceeded again gets twice the margin, so the loop settles.
-            repeats[name] = repeats.get(name, 0) + 1
-            margin = BACKOFF_MARGIN * 2.0 ** (repeats[name] - 1)
-            backoff[name] = min(backoff.get(name, 0.0) + min(value, BACKOFF_CAP) + margin,
-                                BACKOFF_CAP)
+        backoff = next_backoff(backoff, excess, sol.limit_values, limit_values(problem, ev),
+                               repeats)
         # A bound on JE or D: the NLP's value sits at its (backed-off) bound and the
         # exact value differs from it by the model's error (for JE mostly the jerk of the
         # plant's sharp Coulomb friction where the move starts and stops, which the NLP
@@ -538,6 +537,55 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
             backoff[name] = min(max(backoff.get(name, 0.0) + BACKOFF_MARGIN,
                                     gap + BACKOFF_MARGIN), BACKOFF_CAP)
     return _Loop(sol, ev, used, rounds, iters)
+
+
+def next_backoff(backoff: dict[str, float], excess: dict[str, float],
+                 nlp_values: dict[str, float], full_values: dict[str, float],
+                 repeats: dict[str, int]) -> dict[str, float]:
+    """The back-offs of the next round from this round's verification.
+
+    A limit the NLP states a value for is backed off by the model's error there, the
+    full model's value minus the NLP's (a zero-order modifier: the NLP then holds its
+    own value where the full model's would meet the limit), plus a margin; so is every
+    such limit the NLP could push past the full model's limit (error above its present
+    back-off), exceeded or not yet, so that the limits do not come up one round after
+    another. A limit exceeded again gets twice its margin, so the loop settles where the
+    error moves a little with the move. Limits without an NLP value (the drive's limits
+    on the reference, whose peaks fall between collocation points) are backed off by
+    their excess plus the margin, on top of their back-off.
+
+    Parameters
+    ----------
+    backoff : dict
+        Limit -> back-off of the round just verified [fraction of the limit].
+    excess : dict
+        Limit -> how far the full model exceeds it (:func:`limit_excess`).
+    nlp_values, full_values : dict
+        Limit -> value as a fraction of the limit, larger = worse, of the NLP's solution
+        and of the full model (``NlpSolution.limit_values``,
+        :func:`motionopt.optimize.evaluate.limit_values`).
+    repeats : dict
+        Limit -> times it was exceeded so far; updated in place.
+
+    Returns
+    -------
+    dict
+        The new back-offs, each at most :data:`BACKOFF_CAP`.
+    """
+    out = dict(backoff)
+    for name in set(excess) | (set(nlp_values) & set(full_values)):
+        old = backoff.get(name, 0.0)
+        margin = BACKOFF_MARGIN
+        if name in excess:
+            repeats[name] = repeats.get(name, 0) + 1
+            margin *= 2.0 ** (repeats[name] - 1)
+        if name in nlp_values and name in full_values:
+            error = full_values[name] - nlp_values[name]
+            if name in excess or error > old:
+                out[name] = min(max(old, error + margin), BACKOFF_CAP)
+        else:
+            out[name] = min(old + min(excess[name], BACKOFF_CAP) + margin, BACKOFF_CAP)
+    return out
 
 
 def _describe(backoff: dict[str, float]) -> str:

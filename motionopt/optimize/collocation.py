@@ -154,6 +154,10 @@ class NlpSolution:
         The NLP model's states at ``t``.
     primal_dual : dict
         ``x``, ``lam_x``, ``lam_g`` for a warm start.
+    limit_values : dict
+        Limit group -> the NLP's own value of it, in the verification's terms and as a
+        fraction of the limit, larger = worse (:meth:`MoveNLP.limit_values`): what the
+        back-off compares with the full model's value of the same limit.
     """
 
     success: bool
@@ -169,6 +173,15 @@ class NlpSolution:
     t: np.ndarray = field(repr=False)
     states: np.ndarray = field(repr=False)
     primal_dual: dict[str, np.ndarray] = field(repr=False)
+    limit_values: dict[str, float] = field(default_factory=dict, repr=False)
+
+
+#: The limit groups that are a magnitude (|value| <= limit), the others an upper bound
+#: (the wire tension a lower one).
+_MAGNITUDE_GROUPS = ("torque_limit_ratio", "motor_speed_rad_s", "torque_gearbox_input_Nm",
+                     "final_position_m", "residual_velocity_m_s")
+#: The end-of-move groups: the verification measures them at t = T only.
+_END_GROUPS = ("final_position_m", "residual_velocity_m_s", "residual_vibration_energy_J")
 
 
 class MoveNLP:
@@ -679,7 +692,25 @@ class MoveNLP:
             iterations=iters, solve_time_s=wall,
             t=np.concatenate([[0.0], self.point_times(T)]), states=states,
             primal_dual={"x": x, "lam_x": np.asarray(res["lam_x"]).ravel(),
-                         "lam_g": np.asarray(res["lam_g"]).ravel()})
+                         "lam_g": np.asarray(res["lam_g"]).ravel()},
+            limit_values=self.limit_values(g))
+
+    def limit_values(self, g: np.ndarray) -> dict[str, float]:
+        """The NLP's value of each limit group at the constraint values ``g``, as the
+        verification measures it (:func:`motionopt.optimize.evaluate.limit_values`): a
+        fraction of the limit, larger = worse; the path limits' worst point, the
+        end-of-move ones at t = T; the wire tension's minimum, negated."""
+        out: dict[str, float] = {}
+        for name in LIMIT_GROUPS:
+            a, e = self._blocks[name]
+            v = g[a:a + 1] if name in _END_GROUPS else g[a:e]
+            if name == "wire_tension_N":
+                out[name] = -float(np.min(v))
+            elif name in _MAGNITUDE_GROUPS:
+                out[name] = float(np.max(np.abs(v)))
+            else:
+                out[name] = float(np.max(v))
+        return out
 
     def _binding(self, g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, x: np.ndarray,
                  ubx: np.ndarray) -> tuple[str, ...]:

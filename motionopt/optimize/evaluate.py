@@ -21,7 +21,7 @@ from motionopt.optimize.window import MoveCase, MoveWindow, oscillation_energy
 from motionopt.problem import REFERENCE_LIMIT_KEYS
 
 __all__ = ["DesignEvaluation", "REFERENCE_LIMITS", "evaluate_design", "evaluate_trajectory",
-           "limit_margins", "reference_limits", "surrogate_for"]
+           "limit_margins", "limit_values", "reference_limits", "surrogate_for"]
 
 #: The drive's limits on the reference: ``(check name, [optimize] key, peak index)``,
 #: the peak index into ``(v_max, a_max, j_max)``.
@@ -133,6 +133,15 @@ def limit_margins(problem: Any, ev: DesignEvaluation) -> dict[str, float]:
         "residual_vibration_energy_J": (1.0 - ev.residual_vibration_energy_J
                                         / o.residual_vibration_energy_J),
     }
+
+
+def limit_values(problem: Any, ev: DesignEvaluation) -> dict[str, float]:
+    """The value of each limit :func:`limit_margins` measures, as a fraction of the
+    limit and larger = worse: ``1 - margin``; for the wire tension (a lower limit) its
+    minimum over ``max(min_wire_tension_N, 1 N)``, negated. The NLP states its own
+    values in the same terms (``NlpSolution.limit_values``), so that the two subtract."""
+    return {name: (-(m + 1.0) if name == "wire_tension_N" else 1.0 - m)
+            for name, m in limit_margins(problem, ev).items()}
 
 
 def surrogate_for(problem: Any, case: MoveCase) -> SurrogateSettings:

@@ -47,6 +47,7 @@ benchmark ``tests/benchmarks/test_bench_optimize.py``).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -189,14 +190,64 @@ def highpass_states(t: np.ndarray, torque: np.ndarray, highpass_hz: float) -> np
     """States ``z`` (shape (n, 2); ``z0`` the low-pass torque) of the filter of
     :func:`highpass_matrices` on a sampled torque, exact for FOH input.
 
-    The filter starts at rest on the first sample (the move starts at rest).
-    """
-    from scipy.signal import lsim
+    The filter starts at rest on the first sample (the move starts at rest). ``t`` is
+    uniform (every simulation's output grid; spacing equal to ``numpy.allclose``, as
+    :func:`scipy.signal.lsim` requires): the exact FOH discretisation runs as an IIR
+    filter (:func:`scipy.signal.sosfilt`, compiled) instead of lsim's per-sample Python
+    loop (0.05 s on a move's 3000 samples, a tenth of a warm optimum).
 
+    Raises
+    ------
+    DataError
+        Fewer than 2 samples, or unequal steps.
+    """
+    t = np.asarray(t, dtype=float)
+    torque = np.asarray(torque, dtype=float)
+    dt = np.diff(t)
+    if t.size < 2 or not (dt[0] > 0.0 and np.allclose(dt, dt[0])):
+        raise DataError(f"the surrogate's filter needs a uniform time grid of >= 2 samples "
+                        f"(got {t.size} samples, steps {dt.min() if dt.size else 0:.3g}-"
+                        f"{dt.max() if dt.size else 0:.3g} s)")
     f, g = highpass_matrices(highpass_hz)
-    sys = (f, g[:, None], np.eye(2), np.zeros((2, 1)))
-    _, _, states = lsim(sys, U=torque, T=t, X0=np.array([torque[0], 0.0]), interp=True)
-    return np.atleast_2d(states)
+    return _foh_states_uniform(f, g, float(dt[0]), torque)
+
+
+def _foh_states_uniform(f: np.ndarray, g: np.ndarray, dt: float, u: np.ndarray) -> np.ndarray:
+    """``z' = F z + G u`` with ``u`` linear between samples ``dt`` apart, from the steady
+    state of ``u[0]``, one second-order section per state (:func:`_foh_sections`)."""
+    from scipy.signal import sosfilt, sosfilt_zi
+
+    out = np.empty((u.size, f.shape[0]))
+    for i, sos in enumerate(_foh_sections(f.tobytes(), g.tobytes(), f.shape[0], dt)):
+        out[:, i], _ = sosfilt(sos, u, zi=sosfilt_zi(sos) * u[0])
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _foh_sections(f_bytes: bytes, g_bytes: bytes, n: int, dt: float) -> tuple[np.ndarray, ...]:
+    """The exact FOH recursion ``z+ = A z + B0 u + B1 u+`` as the state-space system of
+    ``w = z - B1 u`` (``w+ = A w + (A B1 + B0) u``, ``z = w + B1 u``), one second-order
+    section per state. Cached: a front filters every move with the same filter and step.
+    """
+    from scipy.linalg import expm
+    from scipy.signal import ss2tf, tf2sos
+
+    f = np.frombuffer(f_bytes).reshape(n, n)
+    g = np.frombuffer(g_bytes)
+    # Van Loan's block exponential gives A and the integrals that weigh u and u+.
+    big = np.zeros((n + 2, n + 2))
+    big[:n, :n], big[:n, n] = f * dt, g * dt
+    big[n, n + 1] = 1.0
+    e = expm(big)
+    a, gam1, b1 = e[:n, :n], e[:n, n], e[:n, n + 1]
+    b0 = gam1 - b1
+    sections = []
+    for i in range(n):
+        c = np.zeros((1, n))
+        c[0, i] = 1.0
+        num, den = ss2tf(a, (a @ b1 + b0)[:, None], c, np.array([[b1[i]]]))
+        sections.append(tf2sos(np.ravel(num), den))
+    return tuple(sections)
 
 
 def highpass_filter(t: np.ndarray, torque: np.ndarray, highpass_hz: float) -> tuple:

@@ -37,7 +37,7 @@ from motionopt.plant.motor import inverse_gamma_from_t
 from motionopt.plant.schedule import brake_release_windows, brake_sequence, move_windows_of
 from motionopt.problem import Problem
 
-__all__ = ["SizingItem", "SizingSummary", "sizing_summary"]
+__all__ = ["SizingItem", "SizingSummary", "rigid_motor_torque", "sizing_summary"]
 
 #: Sample step of the sizing calculation [s] (the references are smooth: 1 ms is exact
 #: to well below the figures' rounding).
@@ -135,7 +135,7 @@ class SizingSummary:
         return d
 
 
-def _motor_torque(problem: Problem, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+def rigid_motor_torque(problem: Problem, v: np.ndarray, a: np.ndarray) -> np.ndarray:
     """Total motor torque of the rigid drivetrain at payload speed ``v`` and
     acceleration ``a`` [N m] (friction by sign, exactly zero at standstill)."""
     pl = problem.plant
@@ -168,7 +168,8 @@ def sizing_summary(problem: Problem) -> SizingSummary:
     kin = trajectory.sample(t)
     releases = brake_release_windows(move_windows_of(trajectory), pl.brake)
     enable = brake_sequence(releases, pl.brake).drive.value(t)
-    torque = enable * _motor_torque(problem, np.asarray(kin.velocity), np.asarray(kin.acceleration))
+    torque = enable * rigid_motor_torque(problem, np.asarray(kin.velocity),
+                                         np.asarray(kin.acceleration))
     per_motor = torque / pl.motor_count
     omega = np.asarray(kin.velocity) / pl.load_per_motor_rad
 

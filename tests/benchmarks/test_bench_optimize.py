@@ -245,8 +245,19 @@ def test_collocation_against_the_black_box(feedforward):
     def _q(side, fam, field):
         return _ratio(getattr(ve[side], field, None), getattr(fb[fam], field, None))
 
+    # The shortest move the drive could make at all (rigid drivetrain, torque and speed
+    # limits only): how much of the family's duration any profile could still win.
+    from motionopt.optimize.bound import shortest_rigid_move
+
+    bound = shortest_rigid_move(problem).move_duration_s
+    t_family = getattr(fb["time"], "move_duration_s", None)
+    t_colloc = getattr(ve["time"], "move_duration_s", None)
     quality = {
         "time_optimum_ratio": _q("time", "time", "move_duration_s"),
+        "rigid_time_lower_bound_s": bound,
+        "rigid_bound_over_family_time": _ratio(bound, t_family),
+        "time_optimum_over_rigid_bound": _ratio(t_colloc, bound),
+        "family_time_over_rigid_bound": _ratio(t_family, bound),
         "family_min_je_duration_s": t_fam,
         "min_je_ratio_je": _q("je", "jerk", "jerk_energy_normalized"),
         "min_je_ratio_miner": _q("je", "jerk", "damage_miner"),

@@ -207,3 +207,61 @@ def test_second_machine_optimises_and_verifies_with_no_code_change(second_machin
 def test_second_machine_cli(capsys):
     code = main(["optimize", str(SECOND_MACHINE), "--objective", "weighted", "--json"])
     assert code == 0 and json.loads(capsys.readouterr().out)["verified"]
+
+
+def test_the_nlp_states_each_limit_as_the_verification_measures_it(second_machine):
+    """The back-off subtracts the NLP's value of a limit from the full model's: both must
+    be the same quantity in the same units. Where the NLP's model is the plant's (the
+    path limits of a gentle move: currents, voltage, torques, speed, wire tension) they
+    agree; a wrong scale or sign would show as an error of the order of the value."""
+    from motionopt.optimize.evaluate import limit_values
+
+    res = optimize_move(second_machine, objective="jerk", max_time_s=5.0)
+    assert res.verified and res.solution is not None
+    nlp, full = res.solution.limit_values, limit_values(second_machine, res.verification)
+    for name in ("current_A", "voltage_limit_ratio", "torque_limit_ratio",
+                 "motor_speed_rad_s", "torque_gearbox_input_Nm", "wire_tension_N"):
+        assert abs(full[name] - nlp[name]) <= 0.02 * max(1.0, abs(full[name])), name
+    assert set(nlp) <= set(full)
+
+
+def test_back_off_by_the_model_error_verifies_in_the_next_round():
+    """A plant whose value of each limit is the NLP's plus a fixed error (the model's
+    error at the limit): after one round the NLP, at its backed-off bounds, gives values
+    the plant keeps within every limit, whether the limit was exceeded, active only in
+    the NLP, or not yet reached; limits without an NLP value back off by their excess."""
+    error = {"residual_velocity_m_s": 0.69, "residual_vibration_energy_J": 0.3,
+             "torque_limit_ratio": 0.02, "motor_speed_rad_s": -0.05}
+    nlp = {"residual_velocity_m_s": 1.0, "residual_vibration_energy_J": 0.5,
+           "torque_limit_ratio": 1.0, "motor_speed_rad_s": 1.0}
+    full = {k: nlp[k] + error[k] for k in nlp}
+    excess = {k: v - 1.0 for k, v in full.items() if v > 1.0}
+    excess["max_velocity_m_s"] = 0.004  # a reference limit: no NLP value
+    repeats: dict[str, int] = {}
+    b = api.next_backoff({}, excess, nlp, full, repeats)
+    assert set(excess) <= set(b) and "motor_speed_rad_s" not in b
+    # Round 2: each NLP value at most its bound; the plant's is then within the limit
+    # by the margin, also for the vibration energy that round 1 did not exceed.
+    for name, e in error.items():
+        if name in b:
+            assert (1.0 - b[name]) + e <= 1.0 - api.BACKOFF_MARGIN + 1e-12, name
+    assert b["residual_vibration_energy_J"] == pytest.approx(0.3 + api.BACKOFF_MARGIN)
+    assert b["max_velocity_m_s"] == pytest.approx(0.004 + api.BACKOFF_MARGIN)
+    # Exceeded again (the error grew): twice the margin, never less than before.
+    full2 = {k: (1.0 - b.get(k, 0.0)) + error[k] + 0.05 for k in nlp}
+    nlp2 = {k: 1.0 - b.get(k, 0.0) for k in nlp}
+    excess2 = {k: v - 1.0 for k, v in full2.items() if v > 1.0}
+    b2 = api.next_backoff(b, excess2, nlp2, full2, repeats)
+    assert b2["residual_velocity_m_s"] == pytest.approx(0.69 + 0.05 + 2 * api.BACKOFF_MARGIN)
+    assert all(b2[k] >= b[k] for k in b)
+    # An error the NLP cannot absorb is capped.
+    b3 = api.next_backoff({}, {"current_A": 2.0}, {"current_A": 1.0}, {"current_A": 3.0}, {})
+    assert b3["current_A"] == api.BACKOFF_CAP
+
+
+def test_no_verified_time_optimum_beats_the_rigid_bound(problem, time_optimum):
+    from motionopt.optimize.bound import shortest_rigid_move
+
+    bound = shortest_rigid_move(problem)
+    assert time_optimum.verified
+    assert bound.move_duration_s < time_optimum.verification.move_duration_s

@@ -91,3 +91,35 @@ def test_bad_inputs_raise():
         damage_surrogate(np.array([0.0, 0.0, 1.0]), np.ones(3), ST)
     with pytest.raises(ParameterError):
         SurrogateSettings(B, -1.0, TN, 2.0)
+
+
+@pytest.mark.parametrize("highpass_hz, dt", [(0.5, 0.002), (3.0, 0.002), (1.0, 0.01)])
+def test_filter_on_a_uniform_grid_is_lsim_with_first_order_hold(highpass_hz, dt):
+    """The IIR form on a uniform grid against scipy's lsim (FOH), an independent
+    implementation of the same exact discretisation; an uneven grid is refused."""
+    from scipy.signal import lsim
+
+    from motionopt.optimize.surrogate import highpass_matrices, highpass_states
+
+    rng = np.random.default_rng(7)
+    t = np.arange(2000) * dt
+    u = 1500.0 + np.cumsum(rng.normal(size=t.size)) * 5.0 + 300.0 * np.sin(7.0 * t)
+    f, g = highpass_matrices(highpass_hz)
+    _, _, ref = lsim((f, g[:, None], np.eye(2), np.zeros((2, 1))), U=u, T=t,
+                     X0=np.array([u[0], 0.0]), interp=True)
+    got = highpass_states(t, u, highpass_hz)
+    assert np.max(np.abs(got - ref)) <= 1e-9 * np.max(np.abs(ref))
+    uneven = np.sort(np.concatenate([t, t[:-1] + 0.3 * dt]))
+    with pytest.raises(DataError, match="uniform time grid"):
+        highpass_states(uneven, np.interp(uneven, t, u), highpass_hz)
+
+
+def test_low_pass_state_follows_a_ramp_without_lag():
+    """z0 is the type-2 low-pass: on a torque ramp it settles onto the ramp itself (the
+    high-pass s^2 / (s^2 + 2 zeta w s + w^2) of a ramp is zero in steady state)."""
+    from motionopt.optimize.surrogate import highpass_states
+
+    t = np.arange(0.0, 20.0, 0.002)
+    u = 100.0 + 50.0 * t
+    z = highpass_states(t, u, 1.0)
+    assert abs(z[-1, 0] - u[-1]) <= 1e-6 * u[-1]

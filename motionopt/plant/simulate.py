@@ -261,12 +261,20 @@ def _integrate_raw(
     # finiteness check below instead of passing uninitialised memory on as states.
     zs = np.full((grid.size, scale.size), np.nan)
     zs[0] = (np.append(x0, 0.0) if pairs else np.asarray(x0, dtype=float)) / scale
-    mid = 0.5 * (grid[1:] + grid[:-1])
     # The piecewise-constant input: the piece index (a change makes CasADi stop there)
     # and the linear pieces' coefficients of the brake's engagement and the drive's
-    # torque enable (cheaper per call than their expressions of t).
-    piece = np.vstack([np.searchsorted(breaks, mid).astype(float),
-                       seq.brake.coefficients(mid), seq.drive.coefficients(mid)])
+    # torque enable (cheaper per call than their expressions of t). The coefficients are
+    # taken once per piece, at its midpoint, so that they are the same numbers on every
+    # interval of the piece: taken per interval, c0 = value - slope * t differed in its
+    # last bits from one interval to the next on a ramp, and CasADi, which stops wherever
+    # the input changes, stopped at every sample of the brake's ramps (~330 stops).
+    index = np.searchsorted(breaks, 0.5 * (grid[1:] + grid[:-1]))
+    edges = np.concatenate([[t0], breaks, [tf]])
+    centre = 0.5 * (edges[1:] + edges[:-1])
+    table = np.vstack([np.arange(centre.size, dtype=float), seq.brake.coefficients(centre),
+                       seq.drive.coefficients(centre)])
+    # (nu, N), the transpose of a C-ordered (N, nu) array: CasADi's layout, not copied again.
+    piece = table.T[index].T
     try:
         # A list, not an array: SWIG converts a numpy grid element by element.
         f = ca.integrator("plant", "cvodes", dae, t0, grid[1:].tolist(), opts)
@@ -277,9 +285,10 @@ def _integrate_raw(
         msg = text[-1][:300] if text else "integrator error"
         return _RawIntegration(False, f"integrator failed: {msg}", grid,
                                np.zeros((0, scale.size)), np.zeros(0), keep, pairs, np.zeros(0))
-    finite = np.all(np.isfinite(zs), axis=1)
-    if not np.all(finite):
-        bad = int(np.argmin(finite))
+    # One pass over the whole array first (2.6x cheaper than the per-row reduction, 50 000
+    # rows for a 100 s run); the rows only to name the first bad one.
+    if not np.isfinite(zs).all():
+        bad = int(np.argmin(np.all(np.isfinite(zs), axis=1)))
         return _RawIntegration(False, f"non-finite states after t = {grid[max(bad - 1, 0)]:.4f} s",
                                grid, zs * scale, np.zeros(0), keep, pairs, np.zeros(0))
     zs *= scale  # back from the scaled states, in place
@@ -681,7 +690,8 @@ def _evaluate_raw_outputs(
     """Outputs and rotor-frame states on the uniform samples of ``raw``, in one compiled
     pass (the rotation back from the flux frame fused with the outputs); the times
     under the key ``"_t"``."""
-    z = raw.z[raw.keep]
+    # compress, not boolean indexing: the same rows, a third faster on 50 000 x 33.
+    z = raw.z.compress(raw.keep, axis=0)
     t = raw.t[raw.keep]
     brake = raw.brake[raw.keep]
     drive = raw.drive[raw.keep]

@@ -217,3 +217,42 @@ def test_rest_state_of_the_drive_off_is_the_brake_holding(hoist):
     assert -x_off[m.state_index("brake_spring")] == pytest.approx(load, rel=1e-6)
     # The torque memory is kept: the speed integrator is the drive-on one.
     assert x_off[m.state_index("z_speed")] == x_on[m.state_index("z_speed")]
+
+
+
+def test_integrator_input_changes_only_at_the_stop_times(torque_off, monkeypatch):
+    # cvodes is stopped wherever its piecewise-constant input changes. The input carries
+    # the brake's and the drive's linear pieces: it must be the same numbers all over a
+    # piece (rounding that differs from one sample to the next stopped the solver at every
+    # sample of the brake's ramps), and its lines must give the sequence over each interval.
+    from motionopt.plant import simulate as sim
+
+    seen = {}
+    make, run = sim.ca.integrator, sim._run_integrator
+
+    def integrator(name, solver, dae, t0, grid, opts):
+        seen["t"] = np.concatenate([[t0], grid])
+        return make(name, solver, dae, t0, grid, opts)
+
+    def spy(f, x0, piece, out):
+        seen["u"] = np.array(piece)
+        run(f, x0, piece, out)
+
+    monkeypatch.setattr(sim.ca, "integrator", integrator)
+    monkeypatch.setattr(sim, "_run_integrator", spy)
+    cycle = move_then_dwell(torque_off, 6.0)
+    assert simulate(torque_off, cycle, model="full").success
+    t, u = seen["t"], seen["u"]
+    seq = brake_sequence(brake_release_windows(move_windows_of(cycle), torque_off.plant.brake),
+                         torque_off.plant.brake)
+    # Row 0 is the piece index; any row changes exactly where it does, once per stop.
+    changes = np.flatnonzero(np.any(u[:, 1:] != u[:, :-1], axis=0))
+    np.testing.assert_array_equal(changes, np.flatnonzero(np.diff(u[0])))
+    stops = np.concatenate([cycle.breakpoints(), seq.breakpoints()])
+    assert changes.size == np.unique(np.round(stops[(stops > t[0]) & (stops < t[-1])], 12)).size
+    ramp = (seq.brake.value(t[1:]) > 0.0) & (seq.brake.value(t[1:]) < 1.0)
+    assert np.count_nonzero(ramp) > 10  # samples inside the brake's ramps
+    # The lines c0 + c1 t at both ends of every interval: the sequence itself.
+    for (c0, c1), sig in ((u[1:3], seq.brake), (u[3:5], seq.drive)):
+        for end in (t[:-1], t[1:]):
+            np.testing.assert_allclose(c0 + c1 * end, sig.value(end), rtol=0.0, atol=1e-12)

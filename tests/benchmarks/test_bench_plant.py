@@ -114,8 +114,10 @@ out["all_laws"] = sim / wall
 print(json.dumps(out))
 """
 #: Keys of the baseline's case study the present parser no longer knows (the viscous
-#: brake's slope; its successor, the contact's stiffness, keeps the present value).
-_BASELINE_ONLY_KEYS = {("plant", "brake", "engaged_damping_Nms_per_rad")}
+#: brake's slope: its successor, the contact's stiffness, keeps the present value; the
+#: collocation's target interval, an optimiser setting the simulator never reads).
+_BASELINE_ONLY_KEYS = {("plant", "brake", "engaged_damping_Nms_per_rad"),
+                       ("optimize", "collocation_interval_s")}
 
 
 def plant_functions(pm, trajectory, frame="rotor"):

@@ -404,30 +404,51 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
     found: list[tuple[str, _Loop, float]] = []
     # The time optimum has local optima about one period of the wire-payload mode apart
     # (measured on the case study: 3.71 s and 4.08 s, reached from different starts):
-    # a cold time optimum is solved from two law guesses and the shorter verified kept.
+    # a cold time optimum is solved from two law guesses; the shorter after the first
+    # solve and verification is backed off to the end (the back-off moves T by ~1 %, the
+    # optima are ~10 % apart; the back-off's re-solve is the costly part, 50-60
+    # iterations on the case study: done once, not per start).
     wanted = COLD_TIME_STARTS if (spec.kind == "time" and start is None) else 1
+    first_rounds = 1 if wanted > 1 else BACKOFF_ROUNDS
     for label, first in _starts(problem, case, nlp, spec, start, retry_from):
         t_solver = time.perf_counter()
         nlp.prepare(warm=not isinstance(first, FreeformParams))
         t_build += time.perf_counter() - t_solver
         t_start = time.perf_counter()
         try:
-            res = _backoff_loop(problem, case, nlp, spec, first)
+            res = _backoff_loop(problem, case, nlp, spec, first, first_rounds)
         except _Failed as exc:
             failures.append(_Failed(f"{label}: {exc.what}", exc.sol))
             continue
         found.append((label, res, time.perf_counter() - t_start))
         if len(found) >= wanted:
             break
-    if found:
-        label, res, _ = min(found, key=lambda f: (not _verified(spec, f[1].ev),
-                                                 f[1].ev.move_duration_s))
-        if len(found) > 1:
-            label += (" (the shorter of " + ", ".join(
-                f"{f[1].ev.move_duration_s:.3f} s" for f in found) + " from "
-                + str(len(found)) + " cold starts)")
-        return _result(problem, case, nlp, spec, res, label, failures,
-                       sum(f[2] for f in found), t_build)
+    wall = sum(f[2] for f in found)
+    shorter = " (the shorter of " + ", ".join(
+        f"{f[1].ev.move_duration_s:.3f} s" for f in found) + f" from {len(found)} cold " \
+        "starts after their first solve)" if len(found) > 1 else ""
+    # The shortest first: backed off to the end, it is the answer if it verifies; else
+    # the next (verified before shorter, as a cold start's answer must be).
+    ranked = sorted(found, key=lambda f: f[1].ev.move_duration_s)
+    finished: list[tuple[str, _Loop]] = []
+    for label, res, _ in ranked:
+        t_start = time.perf_counter()
+        try:
+            res = _backoff_loop(problem, case, nlp, spec, None,
+                                BACKOFF_ROUNDS - res.rounds, resume=res)
+        except _Failed as exc:
+            failures.append(_Failed(f"{label}: {exc.what}", exc.sol))
+            continue
+        finally:
+            wall += time.perf_counter() - t_start
+        finished.append((label, res))
+        if _verified(spec, res.ev):
+            break
+    if finished:
+        label, res = min(finished, key=lambda f: (not _verified(spec, f[1].ev),
+                                                  f[1].ev.move_duration_s))
+        return _result(problem, case, nlp, spec, res, label + shorter, failures, wall,
+                       t_build)
     last = failures[-1].sol if failures else None
     which = ", ".join(last.binding) if last is not None and last.binding else \
         "no single limit"
@@ -486,38 +507,53 @@ class _Loop:
     backoff: dict[str, float]
     rounds: int
     iterations: int
+    #: The back-offs of the next round, the limits' repeat counts, and whether the loop
+    #: has ended (verified, or the simulation failed): what a resumed loop starts from.
+    pending: dict[str, float] = field(default_factory=dict)
+    repeats: dict[str, int] = field(default_factory=dict)
+    done: bool = False
 
 
 def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
-                  first: Any) -> _Loop:
+                  first: Any, rounds: int = BACKOFF_ROUNDS, resume: _Loop | None = None
+                  ) -> _Loop:
     """Solve, verify on the full model, tighten the limits by the model's error there
-    (:func:`next_backoff`) and the JE and D bounds by theirs, solve again (warm)."""
-    backoff: dict[str, float] = {}
-    used: dict[str, float] = {}
-    repeats: dict[str, int] = {}
-    sol, ev, iters, rounds = first, None, 0, 0
-    for _ in range(BACKOFF_ROUNDS):
+    (:func:`next_backoff`) and the JE and D bounds by theirs, solve again (warm); at most
+    ``rounds`` solves, or ``rounds`` more from where ``resume`` stopped."""
+    if resume is not None:
+        sol, ev, iters, done_rounds = resume.sol, resume.ev, resume.iterations, resume.rounds
+        backoff, used, repeats = dict(resume.pending), dict(resume.backoff), \
+            dict(resume.repeats)
+        if resume.done:
+            return resume
+    else:
+        sol, ev, iters, done_rounds = first, None, 0, 0
+        backoff, used, repeats = {}, {}, {}
+    done = False
+    for _ in range(rounds):
         used = dict(backoff)
         try:
             new = nlp.solve(spec, sol, backoff=backoff)
         except SimulationError as exc:  # the cold start's simulation failed
             raise _Failed(f"start not simulated ({exc})", None) from None
-        rounds += 1
+        done_rounds += 1
         iters += max(new.iterations, 0)
         if not new.success:
             what = f"IPOPT {new.status}"
-            if rounds > 1:
+            if done_rounds > 1:
                 what += f" after backing off {_describe(backoff)}"
             raise _Failed(what, new)
         sol = new
         ev = evaluate_trajectory(problem, case, FreeformTrajectory(
             case.displacement_m, sol.params, x0=case.start_position_m), "full")
         if not ev.success:
+            done = True
             break
         excess = limit_excess(problem, ev)
         over = spec.unmet_bounds(ev.move_duration_s, ev.jerk_energy_normalized,
                                  ev.damage_miner)
         if not excess and not over:
+            done = True
             break
         backoff = next_backoff(backoff, excess, sol.limit_values, limit_values(problem, ev),
                                repeats)
@@ -536,7 +572,7 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
                 else value
             backoff[name] = min(max(backoff.get(name, 0.0) + BACKOFF_MARGIN,
                                     gap + BACKOFF_MARGIN), BACKOFF_CAP)
-    return _Loop(sol, ev, used, rounds, iters)
+    return _Loop(sol, ev, used, done_rounds, iters, backoff, repeats, done)
 
 
 def next_backoff(backoff: dict[str, float], excess: dict[str, float],

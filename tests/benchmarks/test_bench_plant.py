@@ -259,8 +259,9 @@ def _spread(values: list[float]) -> dict:
 def baseline_comparison(rounds: int = 8) -> dict:
     """Real-time factors of ours and of ``BASELINE_COMMIT``, each on its own case study,
     and of ours on the baseline's case study in the present keys
-    (:func:`old_case_on_present_keys`), in fresh processes taking turns (ours, the
-    baseline, ours on the old case, ours, ...); the ratios round by round."""
+    (:func:`old_case_on_present_keys`) and on ours with the acceleration feedforward off,
+    in fresh processes taking turns (ours, the baseline, ours on the old case, ours
+    without feedforward, ours, ...); the ratios round by round."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     loads = []
 
@@ -281,17 +282,25 @@ def baseline_comparison(rounds: int = 8) -> dict:
         base_problem = tree / "problems" / PROBLEM.name
         old_case = Path(tmp) / "old_case.json"
         old_case.write_text(json.dumps(old_case_on_present_keys(base_problem)))
-        runs = {"ours": [], "baseline": [], "ours_on_old_case": []}
+        # Our case study without the acceleration feedforward: how much of the gap is the
+        # feedforward's torque steps (the constant-acceleration law's), not the plant.
+        no_ff = Path(tmp) / "no_feedforward.json"
+        data = read_problem_data(PROBLEM)
+        data["plant"]["control"]["acceleration_feedforward_gain"] = 0.0
+        no_ff.write_text(json.dumps(data))
+        runs = {"ours": [], "baseline": [], "ours_on_old_case": [], "ours_no_feedforward": []}
         for _ in range(rounds):
             runs["ours"].append(probe(ROOT, PROBLEM))
             runs["baseline"].append(probe(tree, base_problem))
             runs["ours_on_old_case"].append(probe(ROOT, old_case))
+            runs["ours_no_feedforward"].append(probe(ROOT, no_ff))
     keys = (*LAWS, "all_laws")
     figures = {
         "baseline_commit": BASELINE_COMMIT,
-        "method": f"{rounds} rounds, each three fresh processes in turn (ours on our case "
+        "method": f"{rounds} rounds, each four fresh processes in turn (ours on our case "
                   "study, the baseline on its own, ours on the baseline's case study in the "
-                  "present keys); a process times each law's 100 s duty cycle, full model, "
+                  "present keys, ours on our case study with the acceleration feedforward "
+                  "off); a process times each law's 100 s duty cycle, full model, "
                   "as the best of 3 simulate() wall times after one untimed run; all_laws = "
                   "the four cycles' simulated time over their summed best wall times; "
                   "ratios taken round by round. The baseline's tree from git archive, run "
@@ -307,7 +316,7 @@ def baseline_comparison(rounds: int = 8) -> dict:
                                    for name, rs in runs.items()},
         "realtime_factor_runs": {name: [r["all_laws"] for r in rs] for name, rs in runs.items()},
     }
-    for name in ("ours", "ours_on_old_case"):
+    for name in ("ours", "ours_on_old_case", "ours_no_feedforward"):
         figures[f"ratio_{name}_over_baseline"] = {
             k: _spread([a[k] / b[k] for a, b in zip(runs[name], runs["baseline"], strict=True)])
             for k in keys

@@ -609,7 +609,8 @@ def next_backoff(backoff: dict[str, float], excess: dict[str, float],
         The new back-offs, each at most :data:`BACKOFF_CAP`.
     """
     out = dict(backoff)
-    for name in set(excess) | (set(nlp_values) & set(full_values)):
+    # Sorted: the back-offs' order is the result files' (the same bytes on every run).
+    for name in sorted(set(excess) | (set(nlp_values) & set(full_values))):
         old = backoff.get(name, 0.0)
         margin = BACKOFF_MARGIN
         if name in excess:

@@ -605,27 +605,32 @@ class MoveNLP:
         NlpSolution
             ``success=False`` with IPOPT's status when it did not converge.
         """
-        lbx, ubx, lbg, ubg = self.bounds(spec, backoff)
-        args: dict[str, Any] = {"p": [*spec.weights, REGULARISATION],
-                                "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
-        warm = isinstance(start, NlpSolution)
-        if warm:
-            pd = start.primal_dual
-            x0 = pd["x"]
-            t_max = ubx[0] * self.t_scale
-            if start.move_duration_s > t_max * (1.0 + 1e-9):
-                # A tighter time bound: the previous move stretched onto it and simulated
-                # (the same shape, consistent states), its multipliers kept. Clipping T
-                # alone left the collocation equations 2 % off and cost IPOPT ~10 more
-                # iterations on a warm min-damage point (29 against 19).
-                jerk = np.asarray(start.params.jerk_m_s3) * (start.move_duration_s / t_max) ** 3
-                x0 = self.initial_point(project_to_end(self.case.displacement_m, t_max, jerk))
-            args |= {"x0": np.clip(x0, lbx, ubx), "lam_x0": pd["lam_x"], "lam_g0": pd["lam_g"]}
-        else:
-            args["x0"] = np.clip(self.initial_point(start), lbx, ubx)
-        solver = self._solver(warm)
-        t0 = time.perf_counter()
+        # The start (a simulation of the NLP model) inside the handler too: a Ctrl-C
+        # that lands in one of its CasADi calls would be swallowed there.
         with _interruptible():
+            lbx, ubx, lbg, ubg = self.bounds(spec, backoff)
+            args: dict[str, Any] = {"p": [*spec.weights, REGULARISATION],
+                                    "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+            warm = isinstance(start, NlpSolution)
+            if warm:
+                pd = start.primal_dual
+                x0 = pd["x"]
+                t_max = ubx[0] * self.t_scale
+                if start.move_duration_s > t_max * (1.0 + 1e-9):
+                    # A tighter time bound: the previous move stretched onto it and
+                    # simulated (the same shape, consistent states), its multipliers kept.
+                    # Clipping T alone left the collocation equations 2 % off and cost
+                    # IPOPT ~10 more iterations on a warm min-damage point (29 vs 19).
+                    jerk = (np.asarray(start.params.jerk_m_s3)
+                            * (start.move_duration_s / t_max) ** 3)
+                    x0 = self.initial_point(project_to_end(self.case.displacement_m, t_max,
+                                                           jerk))
+                args |= {"x0": np.clip(x0, lbx, ubx), "lam_x0": pd["lam_x"],
+                         "lam_g0": pd["lam_g"]}
+            else:
+                args["x0"] = np.clip(self.initial_point(start), lbx, ubx)
+            solver = self._solver(warm)
+            t0 = time.perf_counter()
             res = solver(**args)
         wall = time.perf_counter() - t0
         stats = solver.stats()

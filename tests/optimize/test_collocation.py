@@ -118,9 +118,11 @@ def test_transcription_agrees_with_the_simulator_on_the_same_model(problem):
     assert np.all(fine < coarse / 4.0 + 1e-7), (coarse, fine)
 
 
-def test_an_interrupt_stops_the_solve_and_reaches_the_caller(problem, case):
+@pytest.mark.parametrize("delay_s", [0.02, 0.3])
+def test_an_interrupt_stops_the_solve_and_reaches_the_caller(problem, case, delay_s):
     """CasADi swallows a KeyboardInterrupt raised in a function evaluation: the solver
-    must stop on SIGINT and raise it, never return it as a verdict."""
+    must stop on SIGINT and raise it, never return it as a verdict; during the start's
+    simulation (0.02 s: its CasADi calls would swallow it too) and during IPOPT."""
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signals are delivered to the main thread only")
     from motionopt.optimize.api import move_nlp
@@ -129,7 +131,7 @@ def test_an_interrupt_stops_the_solve_and_reaches_the_caller(problem, case):
     nlp.prepare()
     start = fit_freeform(FamilyTrajectory(case.displacement_m, law_parameters(
         "modified_sinusoidal", 5.0, 0.125)), nlp.n_move)
-    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    timer = threading.Timer(delay_s, os.kill, (os.getpid(), signal.SIGINT))
     t0 = time.perf_counter()
     timer.start()
     try:

@@ -39,8 +39,9 @@ COMMANDS = {
                  "motionopt.plant.simulate.simulate"),
     "compare": (["compare", str(CASE)], "--out", "dir", "motionopt.compare.run_comparison"),
     "optimize": (["optimize", str(CASE)], "--out", "dir", "motionopt.optimize.api.optimize_move"),
-    "pareto": (["pareto", str(CASE)], "--out", "dir",
-               "motionopt.optimize.pareto.write_pareto_results"),
+    # The front's computation is the work (the writer comes after it: patched there,
+    # each accepted --out cost the test a whole front, ~70 s).
+    "pareto": (["pareto", str(CASE)], "--out", "dir", "motionopt.optimize.pareto.pareto_front"),
     "limits": (["limits", str(CASE), "--max-damage", "0.01"], "--out", "dir",
                "motionopt.optimize.limits.allowable_limits"),
     "sweep": (["sweep", str(CASE), str(SWEEP)], "--out", "dir",

@@ -208,32 +208,28 @@ def highpass_states(t: np.ndarray, torque: np.ndarray, highpass_hz: float) -> np
         raise DataError(f"the surrogate's filter needs a uniform time grid of >= 2 samples "
                         f"(got {t.size} samples, steps {dt.min() if dt.size else 0:.3g}-"
                         f"{dt.max() if dt.size else 0:.3g} s)")
-    f, g = highpass_matrices(highpass_hz)
-    return _foh_states_uniform(f, g, float(dt[0]), torque)
-
-
-def _foh_states_uniform(f: np.ndarray, g: np.ndarray, dt: float, u: np.ndarray) -> np.ndarray:
-    """``z' = F z + G u`` with ``u`` linear between samples ``dt`` apart, from the steady
-    state of ``u[0]``, one second-order section per state (:func:`_foh_sections`)."""
     from scipy.signal import sosfilt, sosfilt_zi
 
-    out = np.empty((u.size, f.shape[0]))
-    for i, sos in enumerate(_foh_sections(f.tobytes(), g.tobytes(), f.shape[0], dt)):
-        out[:, i], _ = sosfilt(sos, u, zi=sosfilt_zi(sos) * u[0])
+    # z' = F z + G T with T linear between samples, from the steady state of T[0].
+    sections = _foh_sections(float(highpass_hz), float(dt[0]))
+    out = np.empty((torque.size, len(sections)))
+    for i, sos in enumerate(sections):
+        out[:, i], _ = sosfilt(sos, torque, zi=sosfilt_zi(sos) * torque[0])
     return out
 
 
 @functools.lru_cache(maxsize=16)
-def _foh_sections(f_bytes: bytes, g_bytes: bytes, n: int, dt: float) -> tuple[np.ndarray, ...]:
-    """The exact FOH recursion ``z+ = A z + B0 u + B1 u+`` as the state-space system of
-    ``w = z - B1 u`` (``w+ = A w + (A B1 + B0) u``, ``z = w + B1 u``), one second-order
-    section per state. Cached: a front filters every move with the same filter and step.
-    """
+def _foh_sections(highpass_hz: float, dt: float) -> tuple[np.ndarray, ...]:
+    """The filter of :func:`highpass_matrices` sampled every ``dt`` [s] with a
+    first-order hold: the exact recursion ``z+ = A z + B0 u + B1 u+`` as the state-space
+    system of ``w = z - B1 u`` (``w+ = A w + (A B1 + B0) u``, ``z = w + B1 u``), one
+    second-order section per state. Cached: a front filters every move with the same
+    filter and step."""
     from scipy.linalg import expm
     from scipy.signal import ss2tf, tf2sos
 
-    f = np.frombuffer(f_bytes).reshape(n, n)
-    g = np.frombuffer(g_bytes)
+    f, g = highpass_matrices(highpass_hz)
+    n = f.shape[0]
     # Van Loan's block exponential gives A and the integrals that weigh u and u+.
     big = np.zeros((n + 2, n + 2))
     big[:n, :n], big[:n, n] = f * dt, g * dt

@@ -32,7 +32,9 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(
             f"{bench_dir}: no such folder; run `motionopt bench` from a source checkout"
         )
-    cmd = [sys.executable, "-m", "pytest", str(bench_dir), "-m", "bench", "-q", "-s"]
+    # -n 0: serially, on a machine otherwise idle (the suite's addopts spread tests over
+    # every core, which would time each benchmark against its neighbours).
+    cmd = [sys.executable, "-m", "pytest", str(bench_dir), "-m", "bench", "-q", "-s", "-n", "0"]
     cmd += ["--benchmark-enable"]
     if args.keyword:
         cmd += ["-k", args.keyword]

@@ -65,7 +65,15 @@ def _set(data: dict, path: str, value) -> dict:
     return d
 
 
-_DELETE = object()
+class _Delete:
+    """Marks a field to delete; its fixed repr keeps the test ids the same in every
+    process (pytest-xdist's workers must collect the same names)."""
+
+    def __repr__(self) -> str:
+        return "<deleted>"
+
+
+_DELETE = _Delete()
 
 # (field, value, text the message must contain)
 BROKEN = [

@@ -48,7 +48,7 @@ from motionopt.optimize.spec import ObjectiveSpec, objective_spec
 from motionopt.optimize.window import MoveCase, move_case
 
 __all__ = ["OptimumResult", "optimize_move", "reference_scales", "METHODS", "move_nlp",
-           "limit_excess", "next_backoff", "surrogate_agrees", "BACKOFF_ROUNDS",
+           "limit_excess", "next_backoff", "bound_backoff", "surrogate_agrees", "BACKOFF_ROUNDS",
            "BACKOFF_MARGIN", "law_guesses"]
 
 METHODS: tuple[str, ...] = ("collocation", "blackbox")
@@ -410,13 +410,15 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
     # iterations on the case study: done once, not per start).
     wanted = COLD_TIME_STARTS if (spec.kind == "time" and start is None) else 1
     first_rounds = 1 if wanted > 1 else BACKOFF_ROUNDS
+    initial = bound_backoff(spec, start)
     for label, first in _starts(problem, case, nlp, spec, start, retry_from):
         t_solver = time.perf_counter()
         nlp.prepare(warm=not isinstance(first, FreeformParams))
         t_build += time.perf_counter() - t_solver
         t_start = time.perf_counter()
         try:
-            res = _backoff_loop(problem, case, nlp, spec, first, first_rounds)
+            res = _backoff_loop(problem, case, nlp, spec, first, first_rounds,
+                                initial=initial)
         except _Failed as exc:
             failures.append(_Failed(f"{label}: {exc.what}", exc.sol))
             continue
@@ -515,11 +517,12 @@ class _Loop:
 
 
 def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
-                  first: Any, rounds: int = BACKOFF_ROUNDS, resume: _Loop | None = None
-                  ) -> _Loop:
+                  first: Any, rounds: int = BACKOFF_ROUNDS, resume: _Loop | None = None,
+                  initial: dict[str, float] | None = None) -> _Loop:
     """Solve, verify on the full model, tighten the limits by the model's error there
     (:func:`next_backoff`) and the JE and D bounds by theirs, solve again (warm); at most
-    ``rounds`` solves, or ``rounds`` more from where ``resume`` stopped."""
+    ``rounds`` solves, or ``rounds`` more from where ``resume`` stopped. ``initial``: the
+    back-offs of the first solve (:func:`bound_backoff`)."""
     if resume is not None:
         sol, ev, iters, done_rounds = resume.sol, resume.ev, resume.iterations, resume.rounds
         backoff, used, repeats = dict(resume.pending), dict(resume.backoff), \
@@ -528,7 +531,7 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
             return resume
     else:
         sol, ev, iters, done_rounds = first, None, 0, 0
-        backoff, used, repeats = {}, {}, {}
+        backoff, used, repeats = dict(initial or {}), {}, {}
     done = False
     for _ in range(rounds):
         used = dict(backoff)
@@ -573,6 +576,38 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
             backoff[name] = min(max(backoff.get(name, 0.0) + BACKOFF_MARGIN,
                                     gap + BACKOFF_MARGIN), BACKOFF_CAP)
     return _Loop(sol, ev, used, done_rounds, iters, backoff, repeats, done)
+
+
+def bound_backoff(spec: ObjectiveSpec, start: Any) -> dict[str, float]:
+    """The back-offs of the JE and D bounds of ``spec`` that a warm start's own
+    verification predicts, for the first solve.
+
+    A verified neighbour (``start``, an :class:`OptimumResult` of the collocation) states
+    how far the full model's exact value lay above the NLP's there (JE: mostly the jerk
+    of the plant's sharp Coulomb friction; D: the surrogate's error); near it the ratio
+    moves little, so the NLP's bound is tightened at once to ``bound * nlp / exact`` (less
+    :data:`BACKOFF_MARGIN`) instead of after a first round that exceeds it (measured: on
+    the case study's damage budgets the first round exceeded every bound, a second solve
+    and simulation each). Where the NLP's value is the larger, nothing.
+
+    Returns
+    -------
+    dict
+        ``{"max_jerk_energy": b, "max_damage": b}`` for the bounds ``spec`` has, each a
+        fraction of its bound, at most :data:`BACKOFF_CAP`; empty for anything but a
+        verified collocation optimum.
+    """
+    if not isinstance(start, OptimumResult) or not start.verified or start.solution is None:
+        return {}
+    ver = start.verification
+    pairs = {"max_jerk_energy": (spec.max_jerk_energy, start.nlp_jerk_energy,
+                                 ver.jerk_energy_normalized),
+             "max_damage": (spec.max_damage, start.nlp_damage, ver.damage_miner)}
+    out: dict[str, float] = {}
+    for name, (bound, nlp_value, exact) in pairs.items():
+        if bound is not None and nlp_value > 0.0 and exact > nlp_value:
+            out[name] = min(1.0 - nlp_value / exact + BACKOFF_MARGIN, BACKOFF_CAP)
+    return out
 
 
 def next_backoff(backoff: dict[str, float], excess: dict[str, float],

@@ -339,15 +339,19 @@ def pareto_front(
         bar(n_damage)
     # One point aimed at each feasible law.
     for law, ev in (laws_feasible if aim_at_laws else {}).items():
+        weights = (0.0, refs[1] / ev.jerk_energy_normalized, refs[2] / ev.damage_miner)
         near = [r for r in solved if r.verified
                 and r.verification.move_duration_s <= ev.move_duration_s]
-        start = min(near, key=lambda r: abs(r.verification.move_duration_s
-                                            - ev.move_duration_s)) if near else None
+        # From the verified optimum best by this point's own objective (exact values):
+        # nearer the optimum's shape than the nearest in duration (measured on the case
+        # study: 5-22 instead of 20-38 IPOPT iterations a point).
+        start = min(near, key=lambda r: (
+            r.verification.jerk_energy_normalized / ev.jerk_energy_normalized
+            + r.verification.damage_miner / ev.damage_miner)) if near else None
         # No JE or D bound: the law's own values would make the NLP infeasible where the
         # plant's sharp friction adds jerk the NLP does not see; the verdict against the
         # law is taken on the exact metrics (:func:`law_dominance`).
-        run(f"aimed at {law}", objective="weighted",
-            weights=(0.0, refs[1] / ev.jerk_energy_normalized, refs[2] / ev.damage_miner),
+        run(f"aimed at {law}", objective="weighted", weights=weights,
             max_time_s=ev.move_duration_s, start=start)
     family_optimum = None
     if family:

@@ -265,3 +265,21 @@ def test_no_verified_time_optimum_beats_the_rigid_bound(problem, time_optimum):
     bound = shortest_rigid_move(problem)
     assert time_optimum.verified
     assert bound.move_duration_s < time_optimum.verification.move_duration_s
+
+
+def test_a_warm_start_carries_its_measured_bound_errors(time_optimum):
+    """A verified neighbour whose exact D and JE lay above the NLP's by a ratio: the
+    first solve's bounds are tightened so that the same ratio lands on the bound less
+    the margin; a neighbour whose NLP value was the larger, or an unverified one, or a
+    bound the spec does not have, gives nothing."""
+    ver = time_optimum.verification
+    start = dataclasses.replace(time_optimum, nlp_damage=0.8 * ver.damage_miner,
+                                nlp_jerk_energy=1.2 * ver.jerk_energy_normalized)
+    spec = objective_spec("jerk", max_time_s=5.0, max_damage=1.0, max_jerk_energy=2.0)
+    b = api.bound_backoff(spec, start)
+    assert set(b) == {"max_damage"}
+    # The NLP at its backed-off bound, scaled by the neighbour's ratio 1 / 0.8.
+    assert (1.0 - b["max_damage"]) / 0.8 == pytest.approx(1.0 - api.BACKOFF_MARGIN / 0.8)
+    assert api.bound_backoff(objective_spec("jerk", max_time_s=5.0), start) == {}
+    assert api.bound_backoff(spec, dataclasses.replace(start, verified=False)) == {}
+    assert api.bound_backoff(spec, start.params) == {}

@@ -20,7 +20,14 @@ rest, and with stiff modes up to 7e4 1/s whose eigenvectors turn with them (Krei
 problem) cvodes needed ~160 steps/s at rest; in the flux frame a loaded dwell takes a
 few steps. What remains is the ringing of the coupling's torsional mode after each step
 of the reference acceleration and the friction's stick and slip as a move comes to
-rest: physics, resolved on purpose.
+rest: physics, resolved on purpose. (The constant-acceleration law with the inertia
+feedforward: each of a move's three steps of a_ref steps the feedforward torque, and
+the gearbox torque rings at 35 Hz with up to 15 % of rated torque, down to 0.3 % only
+~0.5 s later; its cycle takes 1.7 x the steps of the jerk-limited laws, most of the
+surplus within 0.5 s of those steps. cvodes is not restarted there: at such a step
+four attempts with shorter and shorter steps fail, and it goes on at order 1 with a
+step 1000 x shorter (4.3 ms to 4.3 us), ~20 wasted evaluations; a restart at every
+breakpoint of the reference cost 1-2 % more evaluations.)
 
 Speed: the plant's ``ode_drive`` and its Jacobian are compiled once per parameter set
 (C, cached on disk by :mod:`motionopt.plant.compiled`) and called from a small MX graph
@@ -251,6 +258,16 @@ def _integrate_raw(
     # BDF order <= 3: where a move comes to rest the friction's stick and slip make
     # higher orders fail their error test more often than they gain (18 % fewer steps
     # measured on the case study's cycle); LAPACK's dense LU beats the default QR here.
+    # Order 5 would resolve the coupling's ringing after the constant-acceleration law's
+    # steps (24 % fewer on that law's cycle), but orders 4 and 5 are erratic here
+    # (likely BDF's stability limit on the lightly damped modes: CasADi does not expose
+    # CVODE's stability-limit detection): order 5 took 39 x the evaluations in one dwell
+    # of the modified-sinusoidal cycle (+58 % steps), order 4 2.1 x the steps of the
+    # trigonometric-jerk cycle. Order 5 only where the ringing is (a separate integrator
+    # from the first to 1 s after the last step of a_ref of each move) took 19 % fewer
+    # evaluations on that cycle and ~6 % less wall time, but the brake's loss in the
+    # small hoist's energy test dipped to -4.4 mW (order 3: -1.4 mW, the test's floor
+    # -2.1 mW); order 4 there: 13 % fewer evaluations, a few % of wall time at best.
     opts = {"abstol": abstol, "reltol": rtol, "max_num_steps": 1000000, "max_order": 3,
             "linear_solver": "lapacklu", "regularity_check": True}
     # The integrator writes straight into rows 1.. of one C-ordered (N + 1, nz) array

@@ -68,7 +68,8 @@ class ParetoFront:
     status : str
         How many optima were solved, verified, kept; why any were left out.
     points : tuple of OptimumResult
-        The verified non-dominated optima in order of increasing duration.
+        The verified non-dominated optima in order of increasing duration (equal to
+        the millisecond: by increasing JE).
     laws : dict of str to DesignEvaluation
         The four laws at the paper's comparison duration (full model, exact metrics).
     laws_feasible : dict of str to DesignEvaluation
@@ -365,8 +366,11 @@ def pareto_front(
     found = [p for p in solved if p.verified]
     keep = (non_dominated_mask(np.array([_objectives(p.verification) for p in found]))
             if found else np.zeros(0, dtype=bool))
+    # By duration to the millisecond, then by JE: the many points at one time budget
+    # (their durations differ by IPOPT's tolerance, ~3e-5 s) run along its JE-D trade-off.
     pts = tuple(sorted((p for p, k in zip(found, keep, strict=True) if k),
-                       key=lambda p: p.verification.move_duration_s))
+                       key=lambda p: (round(p.verification.move_duration_s, 3),
+                                      p.verification.jerk_energy_normalized)))
     status = (f"{len(pts)} non-dominated of {len(found)} verified optima "
               f"({len(solved)} solved, {len(left_out)} left out: failed or not verified)")
     return ParetoFront(

@@ -311,8 +311,9 @@ def pareto_figure(table: list[dict[str, Any]], x_name: str, y_name: str, *, titl
                [f"{LAW_TAGS[law]}: {law.replace('_', ' ')}" for law in laws],
                loc="outside right lower", fontsize=7, title="law (colour, tag)",
                title_fontsize=7.5, frameon=False)
+    # Two lines: on one, the longest pair's title ran under the legend beside the axes.
     ax.set_title(f"{PAIR_LABELS[y_name].split(' [')[0]} against "
-                 f"{PAIR_LABELS[x_name].split(' [')[0]} (all minimised; coincident "
+                 f"{PAIR_LABELS[x_name].split(' [')[0]}\n(all minimised; coincident "
                  "markers spread sideways)", fontsize=8.5, loc="left")
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
     fig.draw_without_rendering()  # the final layout: spreading works in real pixels

@@ -112,6 +112,10 @@ def _row(res, wall, error=None):
     if res.method == "collocation":
         out |= {"ipopt_iterations": res.evaluations,
                 "nlp_damage_relative_to_miner": res.nlp_damage / v.damage_miner - 1.0,
+                # The same surrogate on the full model's torque: what of the NLP's error
+                # is the surrogate's own, and what the NLP model's torque.
+                "sampled_surrogate_relative_to_miner": v.damage_surrogate / v.damage_miner
+                - 1.0,
                 "backoff_rounds": res.rounds, "backoff": res.backoff, "status": res.status}
     return out
 

@@ -47,8 +47,10 @@ def test_front_is_verified_non_dominated_and_ordered(small_front, problem, case)
     assert small_front.success and len(pts) >= 2
     assert all(p.verified and p.verification.feasible for p in pts)
     assert not any(dominates(_objs(a), _objs(b)) for a in pts for b in pts)
-    times = [p.verification.move_duration_s for p in pts]
-    assert times == sorted(times)
+    # By duration (to the millisecond), at one time budget by JE.
+    keys = [(round(p.verification.move_duration_s, 3), p.verification.jerk_energy_normalized)
+            for p in pts]
+    assert keys == sorted(keys)
     # The shortest point is the time optimum; the paper's duration carries the sweep
     # over damage, so more than one point sits at it.
     assert pts[0].spec_text == "min time"

@@ -458,14 +458,14 @@ class MoveNLP:
             if self._stop is None:  # one callback, kept alive as long as the solvers
                 self._stop = _StopOnInterrupt(self._n_x, self._n_g, 4)
             # The second solver (the other start's IPOPT options) takes the first one's
-            # derivatives: the same NLP, and generating its exact Hessian again cost ~8 s
-            # (measured on the case study: 10.3 s for the first solver, 0.6 s for a
-            # second with them).
-            derivatives = {}
-            for first in self._solvers.values():
-                derivatives = {"hess_lag": first.get_function("nlp_hess_l"),
-                               "jac_g": first.get_function("nlp_jac_g"),
-                               "grad_f": first.get_function("nlp_grad_f")}
+            # derivatives: the same NLP, whose exact Hessian took ~8 s to generate
+            # (measured on the case study: the second solver 9.5 s without them, 1.0 s
+            # with them).
+            first = next(iter(self._solvers.values()), None)
+            derivatives = {} if first is None else {
+                "hess_lag": first.get_function("nlp_hess_l"),
+                "jac_g": first.get_function("nlp_jac_g"),
+                "grad_f": first.get_function("nlp_grad_f")}
             self._solvers[warm] = ca.nlpsol(
                 "move_warm" if warm else "move", "ipopt", self._nlp,
                 {"print_time": False, "show_eval_warnings": False,

@@ -48,6 +48,7 @@ import casadi as ca
 import numpy as np
 
 from motionopt.errors import ParameterError, SimulationError
+from motionopt.optimize.derivatives import PointSeparableNlp, derivative_functions
 from motionopt.optimize.evaluate import reference_limits, surrogate_for
 from motionopt.optimize.freeform import FreeformParams, FreeformTrajectory, project_to_end
 from motionopt.optimize.nlp_model import STATE_NAMES, NlpModel, build_nlp_model
@@ -86,6 +87,10 @@ IPOPT_OPTIONS: dict[str, Any] = {
     # iteration and cost iterations too (measured: 21 -> 14 on min JE, 237 -> 55 on min
     # T, cold): the NLP is scaled by physical ranges already.
     "mumps_scaling": 0,
+    # MUMPS's work space: 100 % above its estimate instead of IPOPT's 1000 % (allocated
+    # and cleared at every factorisation; measured: 15-20 % less time in IPOPT and MUMPS
+    # an iteration on the case study). IPOPT enlarges it if a factorisation runs out.
+    "mumps_mem_percent": 100,
     "hessian_approximation": "exact",
     "print_timing_statistics": "no",
 }
@@ -360,10 +365,10 @@ class MoveNLP:
 
     def _build(self) -> None:
         n_move, n_pts, deg = self.n_move, self.n_pts, self.scheme.degree
-        # SX throughout: the NLP is one expression graph, whose exact Hessian costs ~3e6
-        # instructions a call (MX with a map of the point function builds in 0.3 s
-        # instead of ~8 s but evaluates 2x slower: measured 0.2 against 0.09 s an
-        # iteration).
+        # SX throughout (MX with a map of the point function evaluated 2x slower:
+        # measured 0.2 against 0.09 s an iteration). IPOPT's derivatives are not this
+        # graph's (~3e6 instructions a Hessian call) but assembled from the point
+        # function's, compiled (:mod:`motionopt.optimize.derivatives`).
         sym = ca.SX.sym
         # One duration variable per interval (each T / T_ref), equal by constraints: T
         # then enters each interval's equations through its own variable, and the KKT
@@ -388,8 +393,13 @@ class MoveNLP:
         hs = self.case.settle_time_s / self.n_settle
         h_row = ca.horzcat((_sparse_dm(spread) @ tT).T * (self.t_scale / n_move),
                            ca.DM.ones(1, self.n_settle * deg) * hs)
-        fpt = self._point_function().map(n_pts)
-        deriv, path, end, torque = fpt(Z, jerk_pts.T, ca.DM(brake_pts).T)
+        # The points' outputs as symbols of an outer expression (the derivatives are
+        # assembled from the point function's, :mod:`motionopt.optimize.derivatives`);
+        # the NLP proper substitutes the point function's outputs.
+        point = self._point_function()
+        sizes = [point.size1_out(i) for i in range(point.n_out())]
+        O = sym("O", sum(sizes), n_pts)
+        deriv, path, end, torque = ca.vertsplit(O, np.cumsum([0, *sizes]).tolist())
         dm = _sparse_dm(differentiation_matrix(self.scheme, self.n_int))
         # The torque's rate from its collocation polynomial on each interval (the start
         # of an interval is the end of the previous one), for the oscillation damage.
@@ -433,9 +443,18 @@ class MoveNLP:
                      + (w[2] + _EPIGRAPH_WEIGHT) * damage / self.refs[2]
                      + w[3] * jerk_ref_energy)
         g = ca.vertcat(*rows)
-        self._nlp = {"x": xvec, "p": w, "f": objective, "g": g}
-        self._values = ca.Function("values", [xvec], [T, je, damage, path, end, torque])
+        c_pts = ca.DM(brake_pts).T
+        v1, c1 = sym("v", _NZ + 1), sym("c")
+        self._separable = PointSeparableNlp(
+            x=xvec, p=w, o=O, f=objective, g=g, v=ca.vertcat(Z, jerk_pts.T), c=c_pts,
+            point=ca.Function("point_v", [v1, c1], [ca.vertcat(*point(v1[:_NZ], v1[_NZ], c1))]))
+        o_pts = ca.vertcat(*point.map(n_pts)(Z, jerk_pts.T, c_pts))
+        f_x, g_x, *values = ca.substitute([objective, g, T, je, damage, path, end, torque],
+                                          [O], [o_pts])
+        self._nlp = {"x": xvec, "p": w, "f": f_x, "g": g_x}
+        self._values = ca.Function("values", [xvec], values)
         self._n_x, self._n_g = xvec.shape[0], g.shape[0]
+        self._derivatives: dict[str, ca.Function] | None = None
 
     def prepare(self, warm: bool = False) -> None:
         """Build the IPOPT solver for cold (or warm) starts now, not in the first solve
@@ -457,19 +476,15 @@ class MoveNLP:
             opts = dict(IPOPT_OPTIONS) | (WARM_OPTIONS if warm else {})
             if self._stop is None:  # one callback, kept alive as long as the solvers
                 self._stop = _StopOnInterrupt(self._n_x, self._n_g, 4)
-            # The second solver (the other start's IPOPT options) takes the first one's
-            # derivatives: the same NLP, whose exact Hessian took ~8 s to generate
-            # (measured on the case study: the second solver 9.5 s without them, 1.0 s
-            # with them).
-            first = next(iter(self._solvers.values()), None)
-            derivatives = {} if first is None else {
-                "hess_lag": first.get_function("nlp_hess_l"),
-                "jac_g": first.get_function("nlp_jac_g"),
-                "grad_f": first.get_function("nlp_grad_f")}
+            # Both solvers (cold and warm IPOPT options) take the derivatives assembled
+            # from the point function's (CasADi's own exact Hessian of the SX graph took
+            # ~8 s to generate and ~26 ms a call on the case study).
+            if self._derivatives is None:
+                self._derivatives = derivative_functions(self._separable, name="move")
             self._solvers[warm] = ca.nlpsol(
                 "move_warm" if warm else "move", "ipopt", self._nlp,
                 {"print_time": False, "show_eval_warnings": False,
-                 "iteration_callback": self._stop, "ipopt": opts} | derivatives)
+                 "iteration_callback": self._stop, "ipopt": opts} | self._derivatives)
         return self._solvers[warm]
 
     # ------------------------------------------------------------------ bounds

@@ -1,11 +1,12 @@
 """Figures of an optimised Pareto front: each pair of objectives, laws on the same axes.
 
-Fit for a report: the knee and the front's ends labelled with T and the peaks; the
-laws and Ruckig references by colour (law) and marker (kind); infeasible points hollow,
-with the reason in the legend; a log axis where the values span decades; the legend
-outside the axes; markers that would sit on top of each other (the four laws at the
-paper's duration) spread sideways by a few points and tagged. matplotlib is imported
-inside the functions with the Agg backend; each PNG is written atomically.
+Fit for a report: the knee and the front's ends labelled with T and the peaks, each
+label placed where it covers no marker, tag or other label; the laws and Ruckig
+references by colour (law) and marker (kind); infeasible points hollow, with the reason
+in the legend; a log axis where the values span decades; the legend outside the axes;
+markers that would sit on top of each other (the four laws at the paper's duration)
+spread sideways by a few points and tagged. matplotlib is imported inside the functions
+with the Agg backend; each PNG is written atomically.
 """
 
 from __future__ import annotations
@@ -142,11 +143,14 @@ def _setup_axes(ax: Any, rows: list[Mapping[str, Any]], x_name: str, y_name: str
 
 
 def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
-               reasons: Mapping[str, str], movable: list) -> list[tuple[Any, str]]:
+               reasons: Mapping[str, str], movable: list,
+               callouts: list) -> list[tuple[Any, str]]:
     """One pair's axes; returns the (handle, text) pairs of the kind legend.
 
     The reference rows' markers and tags are appended to ``movable`` as (line,
-    annotation or None, x, y), for :func:`_spread` once the layout is final.
+    annotation or None, x, y), for :func:`_spread` once the layout is final; the
+    labels of the knee and the front's ends to ``callouts``, for
+    :func:`_place_callouts`.
     """
     from matplotlib.lines import Line2D
 
@@ -203,21 +207,73 @@ def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
                             text + ("" if feasible else "\n" + textwrap.fill(
                                 f"hollow: infeasible, {why}", 44, initial_indent="  ",
                                 subsequent_indent="  "))))
-    frac = ax.transAxes.inverted().transform
-    for k in _labelled(front, knee, y_name):
-        r = front[k]
-        # Each label points into the plot: left of a point in the right half, above a
-        # point in the lower half.
-        fx_ax, fy_ax = frac(ax.transData.transform((fx[k], fy[k])))
-        dx = -14 if fx_ax > 0.55 else 14
-        dy = 12 if fy_ax < 0.5 else -30
-        ax.annotate(("knee: " if k == knee else "") + _peaks_text(r), (fx[k], fy[k]),
-                    textcoords="offset points", xytext=(dx, dy), fontsize=6.5, zorder=6,
-                    ha="right" if dx < 0 else "left",
-                    bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6",
-                          "alpha": 0.9},
-                    arrowprops={"arrowstyle": "-", "color": "0.5", "lw": 0.7})
+    # The knee first: it gets the emptiest place (see _place_callouts).
+    for k in sorted(_labelled(front, knee, y_name), key=lambda k: k != knee):
+        callouts.append(ax.annotate(
+            ("knee: " if k == knee else "") + _peaks_text(front[k]), (fx[k], fy[k]),
+            textcoords="offset points", xytext=(14, 12), fontsize=6.5, zorder=6,
+            bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6", "alpha": 0.9},
+            arrowprops={"arrowstyle": "-", "color": "0.5", "lw": 0.7}))
     return handles
+
+
+#: Distances [points] and directions of the places a callout may take from its point.
+_CALLOUT_RADII_PT = (14.0, 24.0, 36.0, 52.0, 72.0, 100.0, 135.0)
+_CALLOUT_ANGLES = np.deg2rad(np.arange(0.0, 360.0, 22.5))
+
+
+def _place_callouts(fig: Any, ax: Any, callouts: list) -> None:
+    """Move each callout (in order) to the nearby place that covers the fewest markers,
+    marker tags, other callouts and stretches of line, inside the axes (on the final
+    layout, after :func:`_spread`, in pixels)."""
+    # Text's extent of an Annotation is its text's own (the Annotation's includes the arrow).
+    from matplotlib.text import Text
+
+    if not callouts:
+        return
+    markers, curve = [], []
+    for line in ax.get_lines():
+        xy = line.get_transform().transform(np.column_stack(line.get_data()))
+        if line.get_marker() not in (None, "None", "", " "):
+            markers.append(xy)
+        if line.get_linestyle() not in ("None", "", " ") and len(xy) > 1:
+            # The polyline sampled every ~4 px.
+            for a, b in itertools.pairwise(xy):
+                n = max(2, int(np.hypot(*(b - a)) / 4.0))
+                curve.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
+    pts = np.vstack(markers) if markers else np.zeros((0, 2))
+    line_pts = np.vstack(curve) if curve else np.zeros((0, 2))
+    boxes = [Text.get_window_extent(t) for t in ax.texts if t not in callouts]
+    frame = ax.get_window_extent()
+    px = fig.dpi / 72.0
+    for note in callouts:
+        ext = Text.get_window_extent(note)
+        w, h = ext.width + 6.0, ext.height + 6.0  # the round box's pad and its edge
+        anchor = ax.transData.transform(note.xy)
+        best = (math.inf, *note.xyann)
+        for r in _CALLOUT_RADII_PT:
+            for ang in _CALLOUT_ANGLES:
+                dx, dy = r * math.cos(ang), r * math.sin(ang)
+                x0 = anchor[0] + dx * px - (w if dx < 0 else 0.0)
+                y0 = anchor[1] + dy * px - (h if dy < 0 else 0.0)
+                x1, y1 = x0 + w, y0 + h
+                inside = (frame.x0 <= x0 and x1 <= frame.x1 and frame.y0 <= y0
+                          and y1 <= frame.y1)
+                covered = np.count_nonzero((pts[:, 0] > x0 - 4) & (pts[:, 0] < x1 + 4)
+                                           & (pts[:, 1] > y0 - 4) & (pts[:, 1] < y1 + 4))
+                crossed = np.count_nonzero((line_pts[:, 0] > x0) & (line_pts[:, 0] < x1)
+                                           & (line_pts[:, 1] > y0) & (line_pts[:, 1] < y1))
+                overlaps = sum(b.x0 - 3 < x1 and x0 < b.x1 + 3 and b.y0 - 3 < y1
+                               and y0 < b.y1 + 3 for b in boxes)
+                score = (0.0 if inside else 1e4) + 10.0 * covered + 10.0 * overlaps \
+                    + 0.5 * crossed + r / 50.0
+                if score < best[0]:
+                    best = (score, dx, dy)
+        _, dx, dy = best
+        note.xyann = (dx, dy)
+        note.set_horizontalalignment("right" if dx < 0 else "left")
+        note.set_verticalalignment("top" if dy < 0 else "bottom")
+        boxes.append(Text.get_window_extent(note))
 
 
 def _reasons(rows: list[dict[str, Any]], given: Mapping[str, str] | None) -> dict[str, str]:
@@ -301,7 +357,8 @@ def pareto_figure(table: list[dict[str, Any]], x_name: str, y_name: str, *, titl
     fig = Figure(figsize=(10.0, 5.0), layout="constrained")
     ax = fig.add_subplot()
     movable: list = []
-    handles = _draw_pair(ax, table, x_name, y_name, reasons, movable)
+    callouts: list = []
+    handles = _draw_pair(ax, table, x_name, y_name, reasons, movable, callouts)
     # Outside the axes, right: constrained layout makes room for "outside" legends.
     fig.legend([h for h, _ in handles], [t for _, t in handles],
                loc="outside right upper", fontsize=7, title="kind", title_fontsize=7.5,
@@ -318,6 +375,7 @@ def pareto_figure(table: list[dict[str, Any]], x_name: str, y_name: str, *, titl
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
     fig.draw_without_rendering()  # the final layout: spreading works in real pixels
     _spread(fig, ax, movable)
+    _place_callouts(fig, ax, callouts)
     return fig
 
 

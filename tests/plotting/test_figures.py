@@ -53,6 +53,35 @@ def test_pareto_figure_labels_knee_and_ends_with_T_and_peaks(front_table):
     assert len(notes) == 3 and all("m/s²" in n and "m/s³" in n for n in notes)
 
 
+@pytest.mark.parametrize("pair", [("move_duration_s", "jerk_energy_normalized"),
+                                  ("move_duration_s", "damage_miner"),
+                                  ("jerk_energy_normalized", "damage_miner")])
+def test_callouts_cover_no_marker_tag_or_other_callout(front_table, pair):
+    # The committed front crowds the laws, Ruckig references and eleven front points at
+    # the paper's duration; the knee sits in that cluster.
+    from matplotlib.text import Text
+
+    from motionopt.plotting.pareto import LAW_COLORS, pareto_figure
+
+    fig = pareto_figure(front_table, *pair, title="t", reasons={}, laws=list(LAW_COLORS))
+    fig.draw_without_rendering()
+    ax = fig.axes[0]
+    callouts = [t for t in ax.texts if "T = " in t.get_text()]
+    tags = [t for t in ax.texts if t not in callouts]
+    assert len(callouts) == 3
+    markers = np.vstack([ln.get_transform().transform(np.column_stack(ln.get_data()))
+                         for ln in ax.lines if ln.get_marker() not in ("None", "", " ")])
+    frame = ax.get_window_extent()
+    boxes = [Text.get_window_extent(t) for t in callouts]
+    for i, b in enumerate(boxes):
+        assert frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0 and b.y1 <= frame.y1
+        inside = ((markers[:, 0] > b.x0) & (markers[:, 0] < b.x1)
+                  & (markers[:, 1] > b.y0) & (markers[:, 1] < b.y1))
+        assert not inside.any(), (callouts[i].get_text(), markers[inside])
+        others = boxes[:i] + [Text.get_window_extent(t) for t in tags]
+        assert not any(b.overlaps(o) for o in others), callouts[i].get_text()
+
+
 def test_coincident_law_markers_are_spread_and_infeasible_ones_hollow(front_table):
     _, ax = _pair(front_table, "damage_miner")
     laws = [r for r in front_table if r["kind"] == "law"]

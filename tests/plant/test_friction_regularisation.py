@@ -12,7 +12,10 @@ through the damper, releasing the torque static friction holds with the time con
 ``C / (width k)`` (2.6 s there, 0.65 s in the case study), and its friction band is of
 the size of its load cycles, so the end of the move's last half cycle moves with the
 width (6-9 %). An elastic-contact gear friction removes it and cost 40 % more steps;
-see ``motionopt/plant/drivetrain.py``.
+see ``motionopt/plant/drivetrain.py``. That dependence is the regularisation's, not the
+integrator's: with rtol 1e-7 and 1e-8 (atol 0.1 and 0.01 x) the small hoist's damage
+at each width moves by < 0.05 %, while 0.1 x the width moves it by -13 % (measured
+2026-12-24).
 """
 
 from __future__ import annotations

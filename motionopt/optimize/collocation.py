@@ -15,8 +15,10 @@ collocates on every interval:
   quadrature states, the jerk energy and the surrogate's oscillation damage (their
   integrands at the collocation points: the Radau quadrature).
 
-Two epigraph variables ``M >= T_k``, ``m <= T_k`` (every point) give the surrogate's
-large excursion (:func:`motionopt.optimize.surrogate.excursion_damage`).
+The counted torque ``T_k`` is a variable at every point, equal to the model's by a
+constraint, so that the surrogate's terms depend on it alone. Two epigraph variables
+``M >= T_k``, ``m <= T_k`` (every point) give the surrogate's large excursion
+(:func:`motionopt.optimize.surrogate.excursion_damage`).
 
 Every variable is scaled by a physical range of the problem (the plant states by the
 integrator's error scales, :func:`motionopt.plant.tolerance.state_scales`; the
@@ -383,7 +385,14 @@ class MoveNLP:
         k_peak = 2 * n_move + _NZ * n_pts
         self._layout["peak"], self._layout["trough"] = (k_peak, k_peak + 1), \
             (k_peak + 1, k_peak + 2)
-        xvec = ca.vertcat(tT, jerk, ca.vec(Z), peak, trough)
+        # The counted torque at every point, a variable equal to the model's by a
+        # constraint: the damage surrogate's terms (the oscillation density of the torque
+        # and its rate on each interval, the epigraph, the excursion) then see one
+        # variable a point instead of every state the torque depends on, and the
+        # Lagrangian's Hessian keeps the point function's sparsity.
+        tq = sym("tq", 1, n_pts)
+        self._layout["torque"] = (k_peak + 2, k_peak + 2 + n_pts)
+        xvec = ca.vertcat(tT, jerk, ca.vec(Z), peak, trough, tq.T)
         T = self.t_scale * tT[0]
 
         spread = np.kron(np.eye(n_move), np.ones((deg, 1)))  # each interval on its points
@@ -399,7 +408,8 @@ class MoveNLP:
         point = self._point_function()
         sizes = [point.size1_out(i) for i in range(point.n_out())]
         O = sym("O", sum(sizes), n_pts)
-        deriv, path, end, torque = ca.vertsplit(O, np.cumsum([0, *sizes]).tolist())
+        deriv, path, end, torque_model = ca.vertsplit(O, np.cumsum([0, *sizes]).tolist())
+        torque = tq
         dm = _sparse_dm(differentiation_matrix(self.scheme, self.n_int))
         # The torque's rate from its collocation polynomial on each interval (the start
         # of an interval is the end of the previous one), for the oscillation damage.
@@ -419,6 +429,7 @@ class MoveNLP:
         z_all = ca.horzcat(ca.DM(self.z0), Z)
         add("collocation", z_all @ dm - deriv * ca.repmat(h_row, _NZ, 1))
         add("equal_steps", tT[1:] - tT[:-1])
+        add("torque_lift", tq - torque_model)
         for k, name in enumerate(LIMIT_GROUPS[:6]):
             add(name, path[k, :])
         # End of the move: t = T (the move's last point) and the whole settle window.
@@ -615,7 +626,8 @@ class MoveNLP:
         tq_pts = (np.interp(tp, t, torque) - self.torque0) / self.tq_scale
         return np.concatenate([np.full(self.n_move, T / self.t_scale),
                                np.asarray(params.jerk_m_s3) / self.j_scale, z.ravel(order="F"),
-                               [max(tq_pts.max(), 0.0) + 1e-3], [min(tq_pts.min(), 0.0) - 1e-3]])
+                               [max(tq_pts.max(), 0.0) + 1e-3], [min(tq_pts.min(), 0.0) - 1e-3],
+                               tq_pts])
 
     # ------------------------------------------------------------------ solve
 
@@ -667,9 +679,9 @@ class MoveNLP:
         """The NLP model collocated along a fixed reference (a simulation by collocation).
 
         T and the jerks are pinned to ``params``, every limit is lifted: only the
-        collocation equations remain, so the states are the transcription's solution of
-        the model's ODE along that reference (the tests compare it with the project's
-        simulator on the same model).
+        collocation equations (and the counted torque's definition) remain, so the
+        states are the transcription's solution of the model's ODE along that reference
+        (the tests compare it with the project's simulator on the same model).
         """
         from motionopt.optimize.spec import ObjectiveSpec
 
@@ -680,7 +692,7 @@ class MoveNLP:
             sl = slice(*self._layout[key])
             lbx[sl] = ubx[sl] = x0[sl]
         for name, (a, e) in self._blocks.items():
-            if name not in ("collocation", "equal_steps"):
+            if name not in ("collocation", "equal_steps", "torque_lift"):
                 lbg[a:e], ubg[a:e] = -np.inf, np.inf
         # The epigraph torques keep their bounds; the reference end conditions hold.
         solver = self._solver(False)

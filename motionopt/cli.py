@@ -128,9 +128,13 @@ def entry() -> None:
     Once main() has returned, the run is over (its files published or not): a signal
     arriving while the interpreter shuts down must not turn the outcome into a
     KeyboardInterrupt traceback or a kill, so SIGINT and SIGTERM are ignored from then
-    on.
+    on. A Ctrl-C before main() has installed its handlers (while it imports what they
+    need, ~0.1 s) has not started the run: one line, exit 130, no traceback.
     """
-    code = main()
+    try:
+        code = main()
+    except KeyboardInterrupt as exc:
+        code = _interrupted("", exc)
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
     sys.exit(code)

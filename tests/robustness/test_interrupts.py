@@ -297,6 +297,30 @@ def test_a_swallowed_interrupt_is_still_reported(handlers, tmp_path, capsys, mon
     assert not list(tmp_path.iterdir())
 
 
+def test_a_ctrl_c_before_the_handlers_exist_is_one_line(capsys, monkeypatch):
+    """SIGINT while main() still imports what its handlers need (before it installs
+    them: Python's own KeyboardInterrupt): the program prints one line and exits 130,
+    no traceback. (Seen in CI: a subprocess test's signal landed in that window.)"""
+    from motionopt import cli
+
+    def imports_interrupted(argv=None):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "main", imports_interrupted)
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with pytest.raises(SystemExit) as info:
+            try:
+                cli.entry()
+            except KeyboardInterrupt:  # what it did: a traceback (and here, pytest's stop)
+                pytest.fail("the KeyboardInterrupt escaped entry()")
+    finally:
+        for s, h in old.items():  # entry() ignores both once the run is over
+            signal.signal(s, h)
+    assert info.value.code == 130
+    assert capsys.readouterr().err.strip() == "motionopt: interrupted (SIGINT)"
+
+
 def test_deferred_holds_a_signal_until_the_block_ends(handlers):
     done = []
     with pytest.raises(Interrupted):

@@ -132,10 +132,10 @@ def derivative_functions(nlp: PointSeparableNlp, *, name: str = "nlp") -> dict[s
     # The nlpsol Functions, MX: the points' maps between the outer's pieces.
     xm, pm = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
     lfm, lgm = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.g.shape[0])
-    cm = ca.DM(nlp.c)
-    om, jm = pj_map(inputs(xm), cm)
+    vm, cm = inputs(xm), ca.DM(nlp.c)
+    om, jm = pj_map(vm, cm)
     mum = outer["mu"](xm, pm, lfm, lgm, om)
-    hm = ph_map(inputs(xm), cm, mum)
+    hm = ph_map(vm, cm, mum)
     return {
         "hess_lag": ca.Function("nlp_hess_l", [xm, pm, lfm, lgm],
                                 [outer["hess"](xm, pm, lfm, lgm, om, jm, hm)],

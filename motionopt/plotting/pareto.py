@@ -228,6 +228,7 @@ def _place_callouts(fig: Any, ax: Any, callouts: list) -> None:
     layout, after :func:`_spread`, in pixels)."""
     # Text's extent of an Annotation is its text's own (the Annotation's includes the arrow).
     from matplotlib.text import Text
+    from matplotlib.transforms import Bbox
 
     if not callouts:
         return
@@ -243,7 +244,7 @@ def _place_callouts(fig: Any, ax: Any, callouts: list) -> None:
                 curve.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
     pts = np.vstack(markers) if markers else np.zeros((0, 2))
     line_pts = np.vstack(curve) if curve else np.zeros((0, 2))
-    boxes = [Text.get_window_extent(t) for t in ax.texts if t not in callouts]
+    boxes = [Text.get_window_extent(t).padded(3.0) for t in ax.texts if t not in callouts]
     frame = ax.get_window_extent()
     px = fig.dpi / 72.0
     for note in callouts:
@@ -256,15 +257,12 @@ def _place_callouts(fig: Any, ax: Any, callouts: list) -> None:
                 dx, dy = r * math.cos(ang), r * math.sin(ang)
                 x0 = anchor[0] + dx * px - (w if dx < 0 else 0.0)
                 y0 = anchor[1] + dy * px - (h if dy < 0 else 0.0)
-                x1, y1 = x0 + w, y0 + h
-                inside = (frame.x0 <= x0 and x1 <= frame.x1 and frame.y0 <= y0
-                          and y1 <= frame.y1)
-                covered = np.count_nonzero((pts[:, 0] > x0 - 4) & (pts[:, 0] < x1 + 4)
-                                           & (pts[:, 1] > y0 - 4) & (pts[:, 1] < y1 + 4))
-                crossed = np.count_nonzero((line_pts[:, 0] > x0) & (line_pts[:, 0] < x1)
-                                           & (line_pts[:, 1] > y0) & (line_pts[:, 1] < y1))
-                overlaps = sum(b.x0 - 3 < x1 and x0 < b.x1 + 3 and b.y0 - 3 < y1
-                               and y0 < b.y1 + 3 for b in boxes)
+                box = Bbox.from_bounds(x0, y0, w, h)
+                inside = (frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0
+                          and box.y1 <= frame.y1)
+                covered = box.padded(4.0).count_contains(pts)
+                crossed = box.count_contains(line_pts)
+                overlaps = sum(box.overlaps(b) for b in boxes)
                 score = (0.0 if inside else 1e4) + 10.0 * covered + 10.0 * overlaps \
                     + 0.5 * crossed + r / 50.0
                 if score < best[0]:
@@ -273,7 +271,7 @@ def _place_callouts(fig: Any, ax: Any, callouts: list) -> None:
         note.xyann = (dx, dy)
         note.set_horizontalalignment("right" if dx < 0 else "left")
         note.set_verticalalignment("top" if dy < 0 else "bottom")
-        boxes.append(Text.get_window_extent(note))
+        boxes.append(Text.get_window_extent(note).padded(3.0))
 
 
 def _reasons(rows: list[dict[str, Any]], given: Mapping[str, str] | None) -> dict[str, str]:

@@ -82,6 +82,47 @@ def test_callouts_cover_no_marker_tag_or_other_callout(front_table, pair):
         assert not any(b.overlaps(o) for o in others), callouts[i].get_text()
 
 
+@pytest.mark.parametrize("pair", [("move_duration_s", "jerk_energy_normalized"),
+                                  ("move_duration_s", "damage_miner"),
+                                  ("jerk_energy_normalized", "damage_miner")])
+def test_law_tags_sit_by_their_marker_and_cover_no_other_marker_or_label(front_table, pair):
+    # The committed front's cluster at the paper's duration: eleven law and Ruckig
+    # markers and the knee within ~40 px, where tags at one fixed offset ran into each
+    # other and under the knee's star.
+    from matplotlib.text import Text
+    from matplotlib.transforms import Transform
+
+    from motionopt.plotting.pareto import _TAG_RADII_PT, LAW_COLORS, pareto_figure
+
+    fig = pareto_figure(front_table, *pair, title="t", reasons={}, laws=list(LAW_COLORS))
+    fig.draw_without_rendering()
+    ax = fig.axes[0]
+    tags = [t for t in ax.texts if "T = " not in t.get_text()]
+    assert len(tags) >= 8
+    lines = [ln for ln in ax.lines if ln.get_marker() not in ("None", "", " ")]
+    centres = np.vstack([ln.get_transform().transform(np.column_stack(ln.get_data()))
+                         for ln in lines])
+    radii = np.concatenate([np.full(len(ln.get_xdata()), 0.5 * ln.get_markersize()
+                                    * fig.dpi / 72.0) for ln in lines])
+    boxes = [Text.get_window_extent(t) for t in ax.texts]
+    for tag in tags:
+        b = Text.get_window_extent(tag)
+        assert isinstance(tag.xycoords, Transform)  # its marker's, spread sideways
+        own = tag.xycoords.transform(tag.xy)
+        # Beside its own marker: the nearest corner within the largest offset (+ its size).
+        near = np.hypot(max(b.x0 - own[0], 0.0, own[0] - b.x1),
+                        max(b.y0 - own[1], 0.0, own[1] - b.y1))
+        assert near <= (_TAG_RADII_PT[-1] + 1.0) * fig.dpi / 72.0, tag.get_text()
+        # No other marker's disc reaches into the tag.
+        gap = np.hypot(np.maximum(np.maximum(b.x0 - centres[:, 0], centres[:, 0] - b.x1), 0.0),
+                       np.maximum(np.maximum(b.y0 - centres[:, 1], centres[:, 1] - b.y1), 0.0))
+        others = np.hypot(*(centres - own).T) > 0.5
+        assert not np.any((gap < radii) & others), (tag.get_text(), centres[(gap < radii)
+                                                                            & others])
+        assert not any(b.overlaps(o) for o in boxes if o is not boxes[ax.texts.index(tag)]), \
+            tag.get_text()
+
+
 def test_coincident_law_markers_are_spread_and_infeasible_ones_hollow(front_table):
     _, ax = _pair(front_table, "damage_miner")
     laws = [r for r in front_table if r["kind"] == "law"]

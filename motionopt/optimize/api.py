@@ -48,8 +48,8 @@ from motionopt.optimize.spec import ObjectiveSpec, objective_spec
 from motionopt.optimize.window import MoveCase, move_case
 
 __all__ = ["OptimumResult", "optimize_move", "reference_scales", "METHODS", "move_nlp",
-           "limit_excess", "next_backoff", "bound_backoff", "surrogate_agrees", "BACKOFF_ROUNDS",
-           "BACKOFF_MARGIN", "law_guesses"]
+           "limit_excess", "next_backoff", "bound_backoff", "backoff_text", "surrogate_agrees",
+           "BACKOFF_ROUNDS", "BACKOFF_MARGIN", "law_guesses"]
 
 METHODS: tuple[str, ...] = ("collocation", "blackbox")
 
@@ -450,7 +450,7 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
         label, res = min(finished, key=lambda f: (not _verified(spec, f[1].ev),
                                                   f[1].ev.move_duration_s))
         return _result(problem, case, nlp, spec, res, label + shorter, failures, wall,
-                       t_build)
+                       t_build, initial)
     last = failures[-1].sol if failures else None
     which = ", ".join(last.binding) if last is not None and last.binding else \
         "no single limit"
@@ -675,8 +675,25 @@ def _verified(spec: ObjectiveSpec, ev: DesignEvaluation) -> bool:
     return bool(ev.success and ev.feasible and not _unmet(spec, ev))
 
 
+def backoff_text(rounds: int, backoff: dict[str, float], initial: dict[str, float],
+                 verified: bool) -> str:
+    """The status's clause on the back-offs of the last solve (``backoff``) after
+    ``rounds`` solves, of which the first had ``initial`` (:func:`bound_backoff`, the
+    neighbouring optimum's measured error): after one solve they are that neighbour's,
+    not this verification's."""
+    if rounds == 1 and backoff:
+        return ("; bounds backed off by the neighbouring optimum's measured model error "
+                + _describe(backoff))
+    if backoff:
+        return "; verification moved the limits " + _describe(backoff) + (
+            ", the first solve's bounds by the neighbouring optimum's measured model error "
+            + _describe(initial) if initial else "")
+    return "; verified without back-off" if verified else ""
+
+
 def _result(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec, res: _Loop,
-            label: str, failures: list[_Failed], wall: float, build: float) -> OptimumResult:
+            label: str, failures: list[_Failed], wall: float, build: float,
+            initial: dict[str, float]) -> OptimumResult:
     ev, sol = res.ev, res.sol
     unmet = _unmet(spec, ev)
     verified = _verified(spec, ev)
@@ -684,8 +701,7 @@ def _result(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec, res: _L
               f"{res.rounds} round{'s' if res.rounds > 1 else ''}")
     if failures:
         status += " (after " + "; ".join(f.what for f in failures) + ")"
-    status += ("; verification moved the limits " + _describe(res.backoff) if res.backoff
-               else "; verified without back-off" if verified else "")
+    status += backoff_text(res.rounds, res.backoff, initial, verified)
     return OptimumResult(
         success=True, status=status, verified=verified, params=sol.params, verification=ev,
         method="collocation", model="nlp", spec_text=spec.describe(),

@@ -283,3 +283,37 @@ def test_a_warm_start_carries_its_measured_bound_errors(time_optimum):
     assert api.bound_backoff(objective_spec("jerk", max_time_s=5.0), start) == {}
     assert api.bound_backoff(spec, dataclasses.replace(start, verified=False)) == {}
     assert api.bound_backoff(spec, start.params) == {}
+
+
+def test_a_bound_backed_off_by_the_neighbour_is_not_called_the_verifications(problem,
+                                                                             time_optimum):
+    """The status says where a back-off came from: a first solve's bound tightened by
+    the warm start's measured error is not "verification moved the limits"."""
+    ver = time_optimum.verification
+    start = dataclasses.replace(time_optimum, nlp_damage=0.8 * ver.damage_miner)
+    spec = objective_spec("jerk", max_time_s=1.2 * ver.move_duration_s,
+                          max_damage=ver.damage_miner)
+    initial = api.bound_backoff(spec, start)
+    assert set(initial) == {"max_damage"}
+    res = api.optimize_move(problem, objective="jerk", max_time_s=spec.max_time_s,
+                            max_damage=spec.max_damage, start=start)
+    assert res.verified
+    told = "neighbouring optimum's measured model error " + api._describe(initial)
+    assert told in res.status
+    if res.rounds == 1:
+        assert res.backoff == initial and "verification moved" not in res.status
+
+
+def test_the_back_off_clause_names_its_source():
+    nb = {"max_damage": 0.21}
+    later = {"max_damage": 0.25, "current_A": 0.012}
+    one = api.backoff_text(1, nb, nb, True)
+    assert "neighbouring optimum's measured model error (max_damage 21.0 %)" in one
+    assert "verification" not in one
+    two = api.backoff_text(2, later, nb, True)
+    assert two.startswith("; verification moved the limits (current_A 1.2 %, max_damage 25.0 %)")
+    assert two.endswith("neighbouring optimum's measured model error (max_damage 21.0 %)")
+    assert api.backoff_text(2, later, {}, True) == \
+        "; verification moved the limits (current_A 1.2 %, max_damage 25.0 %)"
+    assert api.backoff_text(1, {}, {}, True) == "; verified without back-off"
+    assert api.backoff_text(1, {}, {}, False) == ""

@@ -36,8 +36,10 @@ import numpy as np
 from motionopt.dominance import knee_index, non_dominated_mask
 from motionopt.errors import ParameterError, SolverError
 from motionopt.optimize.api import OptimumResult, optimize_move, reference_scales
+from motionopt.optimize.blackbox import scalarise
 from motionopt.optimize.evaluate import DesignEvaluation, evaluate_design
 from motionopt.optimize.family import FamilyTrajectory, law_parameters
+from motionopt.optimize.spec import objective_spec
 from motionopt.optimize.window import MoveCase, move_case
 
 __all__ = ["ParetoFront", "FrontRow", "pareto_front", "law_dominance", "write_pareto_results",
@@ -341,14 +343,14 @@ def pareto_front(
     # One point aimed at each feasible law.
     for law, ev in (laws_feasible if aim_at_laws else {}).items():
         weights = (0.0, refs[1] / ev.jerk_energy_normalized, refs[2] / ev.damage_miner)
+        aim = objective_spec("weighted", weights=weights, max_time_s=ev.move_duration_s)
         near = [r for r in solved if r.verified
                 and r.verification.move_duration_s <= ev.move_duration_s]
         # From the verified optimum best by this point's own objective (exact values):
         # nearer the optimum's shape than the nearest in duration (measured on the case
         # study: 5-22 instead of 20-38 IPOPT iterations a point).
-        start = min(near, key=lambda r: (
-            r.verification.jerk_energy_normalized / ev.jerk_energy_normalized
-            + r.verification.damage_miner / ev.damage_miner)) if near else None
+        start = min(near, key=lambda r: scalarise(r.verification, aim, refs)) \
+            if near else None
         # No JE or D bound: the law's own values would make the NLP infeasible where the
         # plant's sharp friction adds jerk the NLP does not see; the verdict against the
         # law is taken on the exact metrics (:func:`law_dominance`).

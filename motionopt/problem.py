@@ -535,6 +535,14 @@ class OptimizeParams:
         sets none: then 1 % of the motor speed limit (and the payload speed it gives)
         and 0.1 % of the gearbox torque limit (see
         :func:`motionopt.optimize.nlp_model.nlp_smoothing` for why).
+    end_refinement_pieces, end_refinement_split : int
+        Local refinement of the collocation mesh where a move starts and stops: the
+        first and the last ``end_refinement_pieces`` reference pieces are each
+        collocated on ``end_refinement_split`` equal sub-intervals (the reference keeps
+        one jerk a piece, on the uniform grid). Optional, default 0 and 1 (a uniform
+        mesh). It lets narrow NLP friction widths resolve the stick and slip of the
+        guides and shafts at the start and the stop, which decide the payload's jerk
+        there (README, "Optimiser"); 0 to ``intervals // 2`` pieces, split 1 to 32.
     """
 
     max_motor_speed_rad_s: float
@@ -555,6 +563,8 @@ class OptimizeParams:
     nlp_friction_speed_rad_s: float | None = None
     nlp_friction_velocity_m_s: float | None = None
     nlp_gear_loss_torque_Nm: float | None = None
+    end_refinement_pieces: int = 0
+    end_refinement_split: int = 1
 
 
 #: Optional [optimize] keys: drive limits on the reference's peaks.
@@ -1018,10 +1028,17 @@ def _parse_optimize(r: TableReader) -> OptimizeParams:
                for key in (*REFERENCE_LIMIT_KEYS, *NLP_SMOOTHING_KEYS)},
             "intervals": lambda k: (r.integer(k, low=4, high=400) if r.has(k)
                                     else DEFAULT_INTERVALS),
+            "end_refinement_pieces": lambda k: (r.integer(k, low=0, high=200) if r.has(k)
+                                                else 0),
+            "end_refinement_split": lambda k: (r.integer(k, low=1, high=32) if r.has(k)
+                                               else 1),
         },
     )
     if params.max_duration_s <= params.min_duration_s:
         raise r.error("max_duration_s", params.max_duration_s, "a duration > min_duration_s")
+    if params.end_refinement_pieces > params.intervals // 2:
+        raise r.error("end_refinement_pieces", params.end_refinement_pieces,
+                      f"at most intervals // 2 = {params.intervals // 2} pieces")
     return params
 
 

@@ -136,6 +136,8 @@ _RANGES: dict[str, Range] = {
     "optimize.max_duration_s": Range(1e-3, _DAY_S),
     "optimize.collocation_degree": Range(3, 9),
     "optimize.intervals": Range(4, 400),
+    "optimize.end_refinement_pieces": Range(0, 200),
+    "optimize.end_refinement_split": Range(1, 32),
     "optimize.nlp_friction_speed_rad_s": Range(1e-6, 1e4),
     "optimize.nlp_friction_velocity_m_s": Range(1e-8, 100.0),
     "optimize.nlp_gear_loss_torque_Nm": Range(1e-6, 1e8),

@@ -32,6 +32,11 @@ if TYPE_CHECKING:
 
 DEFAULT_PROBLEM = Path("problems") / "vpr_gripper_arm.toml"
 
+#: Files in the results folder that other commands write, as glob patterns relative to
+#: it: the benchmarks' figures (``motionopt bench``) and the explorer's screenshot the
+#: README shows (taken in a browser).
+WRITTEN_ELSEWHERE: tuple[str, ...] = ("benchmarks/*.json", "explorer.png")
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``reproduce`` command."""
@@ -129,16 +134,46 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     stages = [(n, d) for n, d in _stage_names() if not args.only or n in args.only]
     t_all = time.perf_counter()
+    written_all: list[Path] = []
     for k, (name, desc) in enumerate(stages, start=1):
         print(f"[{k}/{len(stages)}] {name}: {desc} ...", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
         with output_set():  # each stage publishes its files when it is done
             written = _stage_function(name)(problem, out)
         dt = time.perf_counter() - t0
+        written_all += written
         print(
             f"[{k}/{len(stages)}] {name}: {len(written)} files in {dt:.1f} s",
             file=sys.stderr,
             flush=True,
         )
     print(f"reproduce: done in {time.perf_counter() - t_all:.1f} s -> {out}/", file=sys.stderr)
+    if not args.only:
+        left = unwritten_files(out, written_all)
+        if left:
+            # Reported, not deleted: --out may hold a user's own files.
+            print(f"reproduce: {len(left)} files in {out}/ that no stage wrote (stale?): "
+                  + ", ".join(str(p.relative_to(out)) for p in left), file=sys.stderr)
     return 0
+
+
+def unwritten_files(out: Path, written: list[Path]) -> list[Path]:
+    """The files under ``out`` that are neither in ``written`` nor written by another
+    command (:data:`WRITTEN_ELSEWHERE`), sorted: what a full run left from earlier ones.
+
+    Parameters
+    ----------
+    out : Path
+        The results folder.
+    written : list of Path
+        The files the run wrote.
+
+    Returns
+    -------
+    list of Path
+    """
+    if not out.is_dir():
+        return []
+    done = {p.resolve() for p in written}
+    done |= {p.resolve() for pattern in WRITTEN_ELSEWHERE for p in out.glob(pattern)}
+    return sorted(p for p in out.rglob("*") if p.is_file() and p.resolve() not in done)

@@ -410,7 +410,7 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
     # iterations on the case study: done once, not per start).
     wanted = COLD_TIME_STARTS if (spec.kind == "time" and start is None) else 1
     first_rounds = 1 if wanted > 1 else BACKOFF_ROUNDS
-    initial = bound_backoff(spec, start)
+    initial = bound_backoff(spec, start, nlp)
     for label, first in _starts(problem, case, nlp, spec, start, retry_from):
         t_solver = time.perf_counter()
         nlp.prepare(warm=not isinstance(first, FreeformParams))
@@ -473,20 +473,27 @@ def _starts(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec, start: 
         out.append((f"cold start ({laws[0][0]} at {t0:.3g} s)", laws[0][1]))
         laws = laws[1:]
     else:
-        out.append(("given start", _as_start(start, case, nlp.n_move)))
+        out.append(("given start", _as_start(start, case, nlp)))
     verified = [r for r in retry_from if r.verified and r.solution is not None]
     if verified:
         near = min(verified, key=lambda r: abs(r.verification.move_duration_s - t0))
         out.append((f"nearest verified optimum (T = {near.verification.move_duration_s:.3f} s)",
-                    near.solution))
+                    _as_start(near.solution, case, nlp)))
     out += [(f"law guess ({name} at {t0:.3g} s)", ref) for name, ref in laws[:1]]
     return out
 
 
-def _as_start(start: Any, case: MoveCase, intervals: int) -> Any:
+def _as_start(start: Any, case: MoveCase, nlp: Any) -> Any:
+    """A start for ``nlp``: a solve of it (a warm start) or a reference (a cold start;
+    another NLP's solve, e.g. on another mesh, gives its reference)."""
+    from motionopt.optimize.collocation import NlpSolution
+
+    intervals = nlp.n_move
     if isinstance(start, OptimumResult):
-        if start.solution is not None:
-            return start.solution
+        start = start.solution if start.solution is not None else start.params
+    if isinstance(start, NlpSolution):
+        if nlp.owns(start):
+            return start
         start = start.params
     if isinstance(start, FamilyParams):
         return fit_freeform(FamilyTrajectory(case.displacement_m, start), intervals)
@@ -494,10 +501,6 @@ def _as_start(start: Any, case: MoveCase, intervals: int) -> Any:
         if start.intervals == intervals:
             return start
         return fit_freeform(FreeformTrajectory(case.displacement_m, start), intervals)
-    from motionopt.optimize.collocation import NlpSolution
-
-    if isinstance(start, NlpSolution):
-        return start
     raise ParameterError(f"start = {start!r}: expected a FreeformParams, FamilyParams or "
                          "an OptimumResult")
 
@@ -578,7 +581,7 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
     return _Loop(sol, ev, used, done_rounds, iters, backoff, repeats, done)
 
 
-def bound_backoff(spec: ObjectiveSpec, start: Any) -> dict[str, float]:
+def bound_backoff(spec: ObjectiveSpec, start: Any, nlp: Any = None) -> dict[str, float]:
     """The back-offs of the JE and D bounds of ``spec`` that a warm start's own
     verification predicts, for the first solve.
 
@@ -590,14 +593,25 @@ def bound_backoff(spec: ObjectiveSpec, start: Any) -> dict[str, float]:
     the case study's damage budgets the first round exceeded every bound, a second solve
     and simulation each). Where the NLP's value is the larger, nothing.
 
+    Parameters
+    ----------
+    spec : ObjectiveSpec
+    start : any
+        The start given.
+    nlp : MoveNLP, optional
+        The NLP about to be solved: a neighbour solved on another NLP (another mesh or
+        model) predicts nothing about this one's errors.
+
     Returns
     -------
     dict
         ``{"max_jerk_energy": b, "max_damage": b}`` for the bounds ``spec`` has, each a
         fraction of its bound, at most :data:`BACKOFF_CAP`; empty for anything but a
-        verified collocation optimum.
+        verified collocation optimum (of ``nlp``, when given).
     """
     if not isinstance(start, OptimumResult) or not start.verified or start.solution is None:
+        return {}
+    if nlp is not None and not nlp.owns(start.solution):
         return {}
     ver = start.verification
     pairs = {"max_jerk_energy": (spec.max_jerk_energy, start.nlp_jerk_energy,

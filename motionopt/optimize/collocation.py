@@ -161,6 +161,9 @@ class NlpSolution:
         The NLP model's states at ``t``.
     primal_dual : dict
         ``x``, ``lam_x``, ``lam_g`` for a warm start.
+    nlp_id : int
+        ``id`` of the :class:`MoveNLP` solved: a warm start needs the same NLP
+        (another one, e.g. on another mesh, starts cold from :attr:`params`).
     limit_values : dict
         Limit group -> the NLP's own value of it, in the verification's terms and as a
         fraction of the limit, larger = worse (:meth:`MoveNLP.limit_values`): what the
@@ -181,6 +184,7 @@ class NlpSolution:
     states: np.ndarray = field(repr=False)
     primal_dual: dict[str, np.ndarray] = field(repr=False)
     limit_values: dict[str, float] = field(default_factory=dict, repr=False)
+    nlp_id: int = field(default=0, repr=False)
 
 
 #: The limit groups that are a magnitude (|value| <= limit), the others an upper bound
@@ -225,10 +229,23 @@ class MoveNLP:
         self.opt = o
         self.scheme = radau_scheme(o.collocation_degree)
         self.n_move = int(o.intervals)
+        # Collocation intervals of each reference piece (the first and last
+        # end_refinement_pieces split in end_refinement_split), the reference piece of
+        # each interval and its fraction of T. One jerk a piece whatever the split.
+        sub = np.ones(self.n_move, dtype=int)
+        k = min(o.end_refinement_pieces, self.n_move // 2)
+        if k:
+            sub[:k] = sub[-k:] = o.end_refinement_split
+        self.piece_of = np.repeat(np.arange(self.n_move), sub)
+        self.frac = 1.0 / (self.n_move * sub[self.piece_of])
+        self.n_coll = int(sub.sum())
+        # A uniform mesh keeps the expressions (and so the iterates, to the last bit) of
+        # the mesh without refinement.
+        self._uniform = self.n_coll == self.n_move
         # The settle window on intervals as long as the move's at the reference duration.
         self.n_settle = max(2, math.ceil(self.n_move * case.settle_time_s
                                          / case.reference_duration_s))
-        self.n_int = self.n_move + self.n_settle
+        self.n_int = self.n_coll + self.n_settle
         self.n_pts = self.n_int * self.scheme.degree
         self.st = surrogate_for(problem, case)
         self.x_rest = self.model.rest_state(case.start_position_m)
@@ -289,14 +306,19 @@ class MoveNLP:
         lag = self.case.engage_lag_s
         hs = self.case.settle_time_s / self.n_settle
         settle = [1.0 if i * hs >= lag - 1e-12 else 0.0 for i in range(self.n_settle)]
-        return np.array([0.0] * self.n_move + settle)
+        return np.array([0.0] * self.n_coll + settle)
 
     def point_times(self, duration_s: float) -> np.ndarray:
         """Times [s] of the collocation points for a move of ``duration_s``."""
         tau = self.scheme.tau[1:]
-        h = duration_s / self.n_move
         hs = self.case.settle_time_s / self.n_settle
-        move = [(i + tau) * h for i in range(self.n_move)]
+        if self._uniform:
+            h0 = duration_s / self.n_move
+            move = [(i + tau) * h0 for i in range(self.n_move)]
+        else:
+            h = duration_s * self.frac
+            start = np.concatenate([[0.0], np.cumsum(h)[:-1]])
+            move = [start[i] + tau * h[i] for i in range(self.n_coll)]
         settle = [duration_s + (i + tau) * hs for i in range(self.n_settle)]
         return np.concatenate(move + settle)
 
@@ -366,7 +388,7 @@ class MoveNLP:
         return ca.Function("oscillation", [tq, zf, rate], [dens / self.scale[_QUAD + 1]])
 
     def _build(self) -> None:
-        n_move, n_pts, deg = self.n_move, self.n_pts, self.scheme.degree
+        n_move, n_coll, n_pts, deg = self.n_move, self.n_coll, self.n_pts, self.scheme.degree
         # SX throughout (MX with a map of the point function evaluated 2x slower:
         # measured 0.2 against 0.09 s an iteration). IPOPT's derivatives are not this
         # graph's (~3e6 instructions a Hessian call) but assembled from the point
@@ -375,14 +397,15 @@ class MoveNLP:
         # One duration variable per interval (each T / T_ref), equal by constraints: T
         # then enters each interval's equations through its own variable, and the KKT
         # matrix has no dense column (a single T couples every collocation equation).
-        tT = sym("T", n_move)
+        tT = sym("T", n_coll)
         jerk = sym("jerk", n_move)
         Z = sym("Z", _NZ, n_pts)
         peak, trough = sym("peak"), sym("trough")
         w = sym("w", 4)
-        self._layout = {"T": (0, n_move), "jerk": (n_move, 2 * n_move),
-                        "Z": (2 * n_move, 2 * n_move + _NZ * n_pts)}
-        k_peak = 2 * n_move + _NZ * n_pts
+        n_tj = n_coll + n_move
+        self._layout = {"T": (0, n_coll), "jerk": (n_coll, n_tj),
+                        "Z": (n_tj, n_tj + _NZ * n_pts)}
+        k_peak = n_tj + _NZ * n_pts
         self._layout["peak"], self._layout["trough"] = (k_peak, k_peak + 1), \
             (k_peak + 1, k_peak + 2)
         # The counted torque at every point, a variable equal to the model's by a
@@ -395,12 +418,15 @@ class MoveNLP:
         xvec = ca.vertcat(tT, jerk, ca.vec(Z), peak, trough, tq.T)
         T = self.t_scale * tT[0]
 
-        spread = np.kron(np.eye(n_move), np.ones((deg, 1)))  # each interval on its points
-        jerk_pts = ca.vertcat(_sparse_dm(spread) @ jerk,
+        spread = np.kron(np.eye(n_coll), np.ones((deg, 1)))  # each interval on its points
+        piece = np.eye(n_move)[self.piece_of]  # each interval's reference piece
+        jerk_pts = ca.vertcat(_sparse_dm(spread @ piece) @ jerk,
                               ca.DM.zeros(self.n_settle * deg)) * self.j_scale
         brake_pts = np.repeat(self.brakes(), deg)
         hs = self.case.settle_time_s / self.n_settle
-        h_row = ca.horzcat((_sparse_dm(spread) @ tT).T * (self.t_scale / n_move),
+        # Each interval's duration (scaled T times its fraction of the move).
+        t_int = tT if self._uniform else tT * ca.DM(self.frac * n_move)
+        h_row = ca.horzcat((_sparse_dm(spread) @ t_int).T * (self.t_scale / n_move),
                            ca.DM.ones(1, self.n_settle * deg) * hs)
         # The points' outputs as symbols of an outer expression (the derivatives are
         # assembled from the point function's, :mod:`motionopt.optimize.derivatives`);
@@ -433,7 +459,7 @@ class MoveNLP:
         for k, name in enumerate(LIMIT_GROUPS[:6]):
             add(name, path[k, :])
         # End of the move: t = T (the move's last point) and the whole settle window.
-        last = n_move * deg - 1
+        last = n_coll * deg - 1
         for k, name in enumerate(LIMIT_GROUPS[6:]):
             add(name, end[k, last:])
         add("epigraph", ca.horzcat(peak - torque, torque - trough, peak, -trough))
@@ -448,8 +474,9 @@ class MoveNLP:
         # smoothest of nearly equal references (a time optimum is otherwise free to
         # chatter where the plant filters it out).
         je_norm = self.problem.metrics.nominal_jerk_m_s3 ** 2 * self.case.reference_duration_s
-        jerk_ref_energy = (ca.dot((jerk * self.j_scale) ** 2, tT) * (self.t_scale / n_move)
-                           / je_norm)
+        jerk_int = jerk if self._uniform else _sparse_dm(piece) @ jerk
+        jerk_ref_energy = (ca.dot((jerk_int * self.j_scale) ** 2, t_int)
+                           * (self.t_scale / n_move) / je_norm)
         objective = (w[0] * tT[0] + w[1] * je / self.refs[1]
                      + (w[2] + _EPIGRAPH_WEIGHT) * damage / self.refs[2]
                      + w[3] * jerk_ref_energy)
@@ -480,7 +507,14 @@ class MoveNLP:
                 f"loop, position and speed loop, flux loop, elastic wire; friction widths "
                 f"{s.speed_rad_s:.3g} "
                 f"rad/s, {s.velocity_m_s:.3g} m/s) with a free-form reference on "
-                f"{self.n_move} + {self.n_settle} intervals, Radau {self.scheme.degree}")
+                f"{self.n_move} + {self.n_settle} intervals{self._refinement_text()}, "
+                f"Radau {self.scheme.degree}")
+
+    def _refinement_text(self) -> str:
+        k, m = self.opt.end_refinement_pieces, self.opt.end_refinement_split
+        if k == 0 or m == 1:
+            return ""
+        return f" (the first and last {k} split in {m})"
 
     def _solver(self, warm: bool) -> ca.Function:
         if warm not in self._solvers:
@@ -527,7 +561,7 @@ class MoveNLP:
                                                               lim / self.scale[_REF + k + 1])
         js = slice(*self._layout["jerk"])
         lbx[js], ubx[js] = -jlim, jlim
-        last = self.n_move * self.scheme.degree - 1
+        last = self.n_coll * self.scheme.degree - 1
         target = (case.target_position_m - case.start_position_m) / self.scale[_REF]
         for row, value in ((_REF, target), (_REF + 1, 0.0), (_REF + 2, 0.0)):
             zlo[row, last] = zhi[row, last] = value
@@ -624,12 +658,17 @@ class MoveNLP:
         at[_REF:_FILT] = [kin_p.position, kin_p.velocity, kin_p.acceleration]
         z = (at - self.center[:, None]) / self.scale[:, None]
         tq_pts = (np.interp(tp, t, torque) - self.torque0) / self.tq_scale
-        return np.concatenate([np.full(self.n_move, T / self.t_scale),
+        return np.concatenate([np.full(self.n_coll, T / self.t_scale),
                                np.asarray(params.jerk_m_s3) / self.j_scale, z.ravel(order="F"),
                                [max(tq_pts.max(), 0.0) + 1e-3], [min(tq_pts.min(), 0.0) - 1e-3],
                                tq_pts])
 
     # ------------------------------------------------------------------ solve
+
+    def owns(self, solution: NlpSolution) -> bool:
+        """Whether ``solution`` is a solve of this NLP (a warm start from it is valid)."""
+        return (solution.nlp_id == id(self)
+                and np.asarray(solution.primal_dual["x"]).size == self._n_x)
 
     def solve(self, spec: ObjectiveSpec, start: FreeformParams | NlpSolution, *,
               backoff: dict[str, float] | None = None) -> NlpSolution:
@@ -734,7 +773,7 @@ class MoveNLP:
             t=np.concatenate([[0.0], self.point_times(T)]), states=states,
             primal_dual={"x": x, "lam_x": np.asarray(res["lam_x"]).ravel(),
                          "lam_g": np.asarray(res["lam_g"]).ravel()},
-            limit_values=self.limit_values(g))
+            limit_values=self.limit_values(g), nlp_id=id(self))
 
     def limit_values(self, g: np.ndarray) -> dict[str, float]:
         """The NLP's value of each limit group at the constraint values ``g``, as the

@@ -41,6 +41,23 @@ def _problem(feedforward: float = 0.0):
     return dataclasses.replace(p, plant=dataclasses.replace(p.plant, control=control))
 
 
+#: The mesh refined at the ends with narrow NLP friction (``[optimize]
+#: end_refinement_*``, widths this fraction of the defaults): a second configuration
+#: measured at the family's min-JE duration.
+END_REFINEMENT = {"end_refinement_pieces": 3, "end_refinement_split": 8}
+NARROW_WIDTHS = 0.05
+
+
+def _end_refined(problem):
+    from motionopt.optimize.nlp_model import nlp_smoothing
+
+    s = nlp_smoothing(problem)
+    return dataclasses.replace(problem, optimize=dataclasses.replace(
+        problem.optimize, **END_REFINEMENT,
+        nlp_friction_speed_rad_s=NARROW_WIDTHS * s.speed_rad_s,
+        nlp_friction_velocity_m_s=NARROW_WIDTHS * s.velocity_m_s))
+
+
 def _write():
     atomic_write_text(RESULTS, dumps_json(FIGURES) + "\n")
 
@@ -279,6 +296,36 @@ def test_collocation_against_the_black_box(feedforward):
     fig["quality"] = quality
     _write()
 
+    # The same two optima on the mesh refined at the ends with narrow NLP friction
+    # (README: the NLP's wide friction misses the stick and slip at the start and the
+    # stop, which the payload's jerk sees).
+    refined = _end_refined(problem)
+    t0 = time.perf_counter()
+    r_nlp = move_nlp(refined)
+    r_nlp.prepare(warm=False)
+    r_build = time.perf_counter() - t0
+    je_r, je_r_err = _attempt(problem=refined, objective="jerk", max_time_s=t_fam)
+    d_r, d_r_err = _attempt(problem=refined, objective="damage", max_time_s=t_fam)
+    ve_r = {k: (v.verification if v is not None else None) for k, v in (("je", je_r),
+                                                                         ("d", d_r))}
+    quality["end_refined"] = {
+        "settings": {**END_REFINEMENT, "nlp_friction_width_fraction_of_default":
+                     NARROW_WIDTHS, "describe": r_nlp.describe()},
+        "nlp_build_s": r_build,
+        "nlp_size": {"variables": r_nlp._n_x, "constraints": r_nlp._n_g},
+        "min_je_ratio_je": _ratio(getattr(ve_r["je"], "jerk_energy_normalized", None),
+                                  getattr(fb["jerk"], "jerk_energy_normalized", None)),
+        "min_je_ratio_miner": _ratio(getattr(ve_r["je"], "damage_miner", None),
+                                     getattr(fb["jerk"], "damage_miner", None)),
+        "min_damage_ratio_miner": _ratio(getattr(ve_r["d"], "damage_miner", None),
+                                         getattr(fb["damage"], "damage_miner", None)),
+        "min_je_at_family_duration": _row(je_r, getattr(je_r, "wall_time_s", None),
+                                          je_r_err),
+        "min_damage_at_family_duration": _row(d_r, getattr(d_r, "wall_time_s", None),
+                                              d_r_err),
+    }
+    _write()
+
     # The 15-point front against yesterday's (black box), both from a built NLP.
     t0 = time.perf_counter()
     front = pareto_front(problem, points=15)
@@ -308,6 +355,10 @@ def test_collocation_against_the_black_box(feedforward):
         "min_je: JE ratio <= 0.7": _met(quality["min_je_ratio_je"], 0.7),
         "min_je: Miner ratio <= 0.7": _met(quality["min_je_ratio_miner"], 0.7),
         "min_damage: Miner ratio <= 0.7": _met(quality["min_damage_ratio_miner"], 0.7),
+        "end-refined min_je: JE ratio <= 0.7": _met(
+            quality["end_refined"]["min_je_ratio_je"], 0.7),
+        "end-refined min_je: Miner ratio <= 0.7": _met(
+            quality["end_refined"]["min_je_ratio_miner"], 0.7),
         "cold median wall time ratio <= 0.5 (per objective)":
             {k: _met(r["wall_time_ratio"], 0.5) for k, r in rows.items()},
         "warm front point <= 0.1 x one black-box optimum":

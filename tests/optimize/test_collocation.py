@@ -80,15 +80,17 @@ def test_rest_state_holds_the_load_like_the_full_plant(machine, problem, second_
                                                              rel=1e-9)
 
 
-def _collocation_error(problem, intervals):
+def _transcription_error(problem, **optimize):
+    """The NLP model collocated along a law (``optimize``: [optimize] settings) against
+    cvodes on the same model: ``(point times [s], |error| / state scale (nx, points))``."""
     p = dataclasses.replace(problem, optimize=dataclasses.replace(problem.optimize,
-                                                                  intervals=intervals))
+                                                                  **optimize))
     case = move_case(p)
     nlp = MoveNLP(p, case, REFS)
     law = FamilyTrajectory(case.displacement_m, law_parameters("modified_trapezoidal",
                                                                 1.1 * case.reference_duration_s,
                                                                 0.125))
-    sol = nlp.collocate(fit_freeform(law, intervals))
+    sol = nlp.collocate(fit_freeform(law, p.optimize.intervals))
     assert sol.success, sol.status
     move = FreeformTrajectory(case.displacement_m, sol.params, x0=case.start_position_m)
     window = MoveWindow(move, dataclasses.replace(case, lead_s=0.0))
@@ -101,7 +103,11 @@ def _collocation_error(problem, intervals):
     t = np.concatenate([[0.0], run.t])
     sim = np.vstack([np.interp(sol.t, t, np.concatenate([[nlp.x_rest[i]], run.x[i]]))
                      for i in range(pm.nx)])
-    return np.max(np.abs(sim - sol.states), axis=1) / scale
+    return sol.t, np.abs(sim - sol.states) / scale[:, None]
+
+
+def _collocation_error(problem, intervals):
+    return np.max(_transcription_error(problem, intervals=intervals)[1], axis=1)
 
 
 def test_transcription_agrees_with_the_simulator_on_the_same_model(problem):
@@ -116,6 +122,33 @@ def test_transcription_agrees_with_the_simulator_on_the_same_model(problem):
     # at rated flux, which the inertia feedforward's torque reaches, is not resolved
     # yet; measured 30/60/120: psi 1.3e-4, 4.1e-5, 7.1e-6.)
     assert np.all(fine < coarse / 4.0 + 1e-7), (coarse, fine)
+
+
+@pytest.mark.parametrize("machine", ["case", "second"])
+def test_end_refinement_resolves_narrow_friction_where_a_move_starts_and_stops(
+        machine, problem, second_machine):
+    """With NLP friction widths 0.03 x the default, the shaft speed and the payload
+    velocity pass their friction's width within milliseconds where the move starts and
+    stops: the uniform mesh's error there is several times the refined mesh's (the
+    first and last 3 pieces split in 8), and the refined mesh is no worse anywhere."""
+    p = problem if machine == "case" else second_machine
+    s0 = nlp_smoothing(p)
+    widths = {"nlp_friction_speed_rad_s": 0.03 * s0.speed_rad_s,
+              "nlp_friction_velocity_m_s": 0.03 * s0.velocity_m_s}
+    t_u, e_u = _transcription_error(p, **widths)
+    t_r, e_r = _transcription_error(p, end_refinement_pieces=3, end_refinement_split=8,
+                                    **widths)
+    n = p.optimize.intervals
+    T = 1.1 * move_case(p).reference_duration_s  # the law's, which collocate pins
+    rows = [STATE_NAMES.index("omega_m"), STATE_NAMES.index("v")]
+
+    def at_ends(t, e):
+        ends = 3.0 * T / n
+        near = (t <= ends + 1e-9) | ((t >= T - ends - 1e-9) & (t <= T + 1e-9))
+        return np.max(e[rows][:, near])
+
+    assert at_ends(t_r, e_r) < at_ends(t_u, e_u) / 4.0, (at_ends(t_r, e_r), at_ends(t_u, e_u))
+    assert np.max(e_r) <= np.max(e_u) * (1.0 + 1e-6)
 
 
 @pytest.mark.parametrize("delay_s", [0.02, 0.3])

@@ -81,9 +81,14 @@ def test_a_toy_nlp(monkeypatch, jit):
              np.random.default_rng(3))
 
 
-def test_the_move_nlp_of_the_second_machine(second_machine):
+@pytest.mark.parametrize("pieces, split", [(0, 1), (2, 3)])
+def test_the_move_nlp_of_the_second_machine(second_machine, pieces, split):
+    # Also on a mesh refined at the ends (its intervals of unequal length and several
+    # intervals to one reference jerk).
     problem = dataclasses.replace(
-        second_machine, optimize=dataclasses.replace(second_machine.optimize, intervals=6))
+        second_machine, optimize=dataclasses.replace(
+            second_machine.optimize, intervals=6, end_refinement_pieces=pieces,
+            end_refinement_split=split))
     case = move_case(problem, 0)
     nlp = MoveNLP(problem, case, reference_scales(problem, case))
     x, p, f, g = (nlp._nlp[k] for k in "xpfg")

@@ -21,6 +21,7 @@ from motionopt.optimize.blackbox import scalarise
 from motionopt.optimize.collocation import MoveNLP
 from motionopt.optimize.evaluate import evaluate_trajectory
 from motionopt.optimize.freeform import FreeformParams
+from motionopt.optimize.nlp_model import nlp_smoothing
 from motionopt.optimize.spec import objective_spec
 
 from .conftest import CASE_STUDY, SECOND_MACHINE
@@ -202,6 +203,32 @@ def test_second_machine_optimises_and_verifies_with_no_code_change(second_machin
     assert v.feasible and v.model == "full"
     if "max_time_s" in kw:
         assert v.move_duration_s <= kw["max_time_s"] * (1 + 1e-9)
+
+
+def test_second_machine_optimises_on_a_mesh_refined_at_the_ends(second_machine):
+    """Narrow NLP friction on a mesh refined where the move starts and stops: the same
+    code builds, solves and verifies it (its status says so)."""
+    s0 = nlp_smoothing(second_machine)
+    problem = dataclasses.replace(second_machine, optimize=dataclasses.replace(
+        second_machine.optimize, end_refinement_pieces=3, end_refinement_split=8,
+        nlp_friction_speed_rad_s=0.03 * s0.speed_rad_s,
+        nlp_friction_velocity_m_s=0.03 * s0.velocity_m_s))
+    res = optimize_move(problem, objective="jerk", max_time_s=5.0)
+    assert res.verified, res.status
+    assert res.verification.feasible and res.verification.move_duration_s <= 5.0 * (1 + 1e-9)
+    assert "(the first and last 3 split in 8)" in res.status
+    # Started from the uniform mesh's optimum (another NLP: its vectors do not fit this
+    # one's): a cold start from its reference, without its model errors as back-offs.
+    coarse = optimize_move(second_machine, objective="jerk", max_time_s=5.0)
+    fine_nlp = api.move_nlp(problem)
+    assert not fine_nlp.owns(coarse.solution) and api.move_nlp(second_machine).owns(
+        coarse.solution)
+    spec = objective_spec("damage", max_time_s=5.0,
+                          max_jerk_energy=coarse.verification.jerk_energy_normalized)
+    assert api.bound_backoff(spec, coarse)  # its own NLP's JE error, measured
+    assert api.bound_backoff(spec, coarse, fine_nlp) == {}
+    warm = optimize_move(problem, objective="jerk", max_time_s=5.0, start=coarse)
+    assert warm.verified and "given start" in warm.status, warm.status
 
 
 def test_second_machine_cli(capsys):

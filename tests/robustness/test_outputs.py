@@ -208,3 +208,38 @@ def test_an_interrupt_while_writing_keeps_the_old_run(tmp_path, small_problem, m
     assert main([*args, "--profile", "modified_trapezoidal"]) == 130
     assert capsys.readouterr().err.strip().splitlines()[-1].endswith("interrupted (SIGINT)")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == old  # no temp files either
+
+
+def test_a_full_reproduce_names_the_files_no_stage_wrote(tmp_path, monkeypatch, capsys):
+    """A file an earlier run left in the results folder is reported (not deleted); the
+    stages' own files and those other commands write there (the benchmark figures, the
+    explorer's screenshot) are not."""
+    from motionopt.commands import reproduce
+
+    def stage(problem, out):
+        (out / "a").mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "a" / "fresh.csv", "x\n")
+        return [out / "a" / "fresh.csv"]
+
+    monkeypatch.setattr(reproduce, "_stage_function", lambda name: stage)
+    out = tmp_path / "results"
+    (out / "benchmarks").mkdir(parents=True)
+    for name in ("benchmarks/plant.json", "explorer.png", "a/old_figure.png", "stray.txt"):
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        (out / name).write_text("kept")
+    assert main(["reproduce", "--out", str(out), "--problem", str(CASE)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].endswith("files in " + str(out) + "/ that no stage wrote (stale?): "
+                            "a/old_figure.png, stray.txt"), err[-1]
+    assert err[-1].startswith("reproduce: 2 ")
+    assert (out / "a" / "old_figure.png").read_text() == "kept"
+    # Nothing to report when the folder holds only what was written.
+    for name in ("a/old_figure.png", "stray.txt"):
+        (out / name).unlink()
+    assert main(["reproduce", "--out", str(out), "--problem", str(CASE)]) == 0
+    assert "stale" not in capsys.readouterr().err
+    # A partial run (--only) does not judge the rest of the folder.
+    (out / "stray.txt").write_text("kept")
+    assert main(["reproduce", "--out", str(out), "--problem", str(CASE), "--only",
+                 "profiles"]) == 0
+    assert "stale" not in capsys.readouterr().err

@@ -59,6 +59,8 @@ _KINDS: dict[str, tuple[str, float, str]] = {
     "family": ("D", 7.0, "profile family, time optimum (black box)"),
 }
 _DEFAULT_REASON = "breaks the [optimize] limits"
+#: Size of the knee's star [pt]: the point that matters; reference markers keep off it.
+_KNEE_MS = 15.0
 
 
 def _truthy(v: Any) -> bool:
@@ -77,30 +79,60 @@ def _peaks_text(r: Mapping[str, Any]) -> str:
             f"â {float(r['a_max_m_s2']):.2f} m/s², ĵ {jt} m/s³")
 
 
-def _dodge(ax: Any, xy: np.ndarray, min_px: float = 7.0) -> np.ndarray:
-    """Sideways offsets [points] that spread markers closer than ``min_px`` apart."""
+def _dodge(ax: Any, xy: np.ndarray, min_px: float = 7.0) -> tuple[np.ndarray, np.ndarray]:
+    """Sideways offsets [points] that spread markers closer than ``min_px`` apart, and
+    each marker's group (the markers spread together)."""
     disp = ax.transData.transform(xy)
     offsets = np.zeros(len(xy))
-    used = np.zeros(len(xy), dtype=bool)
+    group = np.full(len(xy), -1)
     for i in range(len(xy)):
-        if used[i]:
+        if group[i] >= 0:
             continue
         near = np.flatnonzero(np.hypot(*(disp - disp[i]).T) < min_px)
-        near = near[~used[near]]
-        used[near] = True
+        near = near[group[near] < 0]
+        group[near] = i
         if near.size > 1:
             offsets[near] = (np.arange(near.size) - 0.5 * (near.size - 1)) * min_px
-    return offsets
+    return offsets, group
 
 
-def _spread(fig: Any, ax: Any, movable: list) -> None:
+def _clear_of(disp: np.ndarray, radius: np.ndarray, centre: np.ndarray,
+              reach: float) -> float:
+    """The least sideways shift [px] that takes every marker (display centres ``disp``,
+    radii ``radius`` [px]) clear of a disc of radius ``reach`` at ``centre``, 1 px apart;
+    0 when none touches it."""
+    dy = disp[:, 1] - centre[1]
+    clear = reach + radius + 1.0
+    touch = np.abs(dy) < clear
+    if not np.any(np.hypot(disp[touch, 0] - centre[0], dy[touch]) < clear[touch]):
+        return 0.0
+    half = np.sqrt(clear[touch] ** 2 - dy[touch] ** 2)
+    right = max(float(np.max(centre[0] + half - disp[touch, 0])), 0.0)
+    left = min(float(np.min(centre[0] - half - disp[touch, 0])), 0.0)
+    return right if right <= -left else left
+
+
+def _spread(fig: Any, ax: Any, movable: list,
+            keep_clear: Sequence[tuple[float, float, float]] = ()) -> None:
     """Shift markers that sit on top of each other sideways (on the final layout), each
-    tag's point with its marker (:func:`_place_labels` then places the tag)."""
+    tag's point with its marker (:func:`_place_labels` then places the tag); a group
+    that touches one of ``keep_clear`` (``(x, y, radius [pt])``: the knee's star) moves
+    sideways off it as one."""
     from matplotlib.transforms import ScaledTranslation
 
     if not movable:
         return
-    offsets = _dodge(ax, np.array([[x, y] for _, _, x, y in movable]))
+    xy = np.array([[x, y] for _, _, x, y in movable])
+    offsets, group = _dodge(ax, xy)
+    px = fig.dpi / 72.0
+    radius = np.array([0.5 * line.get_markersize() * px for line, _, _, _ in movable])
+    for x, y, r_pt in keep_clear:
+        centre = ax.transData.transform((x, y))
+        for g in np.unique(group):
+            mine = group == g
+            disp = ax.transData.transform(xy[mine]) + np.column_stack(
+                [offsets[mine] * px, np.zeros(int(mine.sum()))])
+            offsets[mine] += _clear_of(disp, radius[mine], centre, r_pt * px) / px
     for (line, note, _, _), dx in zip(movable, offsets, strict=True):
         shift = ax.transData + ScaledTranslation(dx / 72.0, 0.0, fig.dpi_scale_trans)
         line.set_transform(shift)
@@ -140,14 +172,14 @@ def _setup_axes(ax: Any, rows: list[Mapping[str, Any]], x_name: str, y_name: str
 
 
 def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
-               reasons: Mapping[str, str], movable: list,
-               callouts: list) -> list[tuple[Any, str]]:
+               reasons: Mapping[str, str], movable: list, callouts: list,
+               keep_clear: list) -> list[tuple[Any, str]]:
     """One pair's axes; returns the (handle, text) pairs of the kind legend.
 
     The reference rows' markers and tags are appended to ``movable`` as (line,
-    annotation or None, x, y), for :func:`_spread` once the layout is final; the
-    labels of the knee and the front's ends to ``callouts``, for
-    :func:`_place_labels`.
+    annotation or None, x, y), and the knee's star to ``keep_clear`` as (x, y, radius
+    [pt]), for :func:`_spread` once the layout is final; the labels of the knee and the
+    front's ends to ``callouts``, for :func:`_place_labels`.
     """
     from matplotlib.lines import Line2D
 
@@ -173,7 +205,9 @@ def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
         handles.append((Line2D([], [], color="tab:blue", lw=1.2),
                         f"non-dominated in ({_SHORT[x_name]}, {_SHORT[y_name]})"))
     if knee >= 0:
-        ax.plot(fx[knee], fy[knee], "*", ms=15, color="tab:red", mec="darkred", zorder=5)
+        ax.plot(fx[knee], fy[knee], "*", ms=_KNEE_MS, color="tab:red", mec="darkred",
+                zorder=5)
+        keep_clear.append((fx[knee], fy[knee], 0.5 * _KNEE_MS))
         handles.append((Line2D([], [], ls="", marker="*", ms=12, color="tab:red",
                                mec="darkred"), "knee of the front"))
     others = [r for r in rows if r["kind"] in _KINDS]
@@ -386,7 +420,8 @@ def pareto_figure(table: list[dict[str, Any]], x_name: str, y_name: str, *, titl
     ax = fig.add_subplot()
     movable: list = []
     callouts: list = []
-    handles = _draw_pair(ax, table, x_name, y_name, reasons, movable, callouts)
+    keep_clear: list = []
+    handles = _draw_pair(ax, table, x_name, y_name, reasons, movable, callouts, keep_clear)
     # Outside the axes, right: constrained layout makes room for "outside" legends.
     fig.legend([h for h, _ in handles], [t for _, t in handles],
                loc="outside right upper", fontsize=7, title="kind", title_fontsize=7.5,
@@ -402,7 +437,7 @@ def pareto_figure(table: list[dict[str, Any]], x_name: str, y_name: str, *, titl
                  "markers spread sideways)", fontsize=8.5, loc="left")
     fig.suptitle(title, fontsize=10, x=0.01, ha="left")
     fig.draw_without_rendering()  # the final layout: spreading works in real pixels
-    _spread(fig, ax, movable)
+    _spread(fig, ax, movable, keep_clear)
     # The tags first, beside their markers; then the callouts, which may go further.
     tags = [(note, _TAG_RADII_PT) for _, note, _, _ in movable if note is not None]
     _place_labels(fig, ax, tags + [(note, _CALLOUT_RADII_PT) for note in callouts])

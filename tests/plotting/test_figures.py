@@ -258,3 +258,26 @@ def test_heatmaps_share_one_colour_scale_per_metric(tmp_path, monkeypatch):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+@pytest.mark.parametrize("pair", [("move_duration_s", "jerk_energy_normalized"),
+                                  ("move_duration_s", "damage_miner"),
+                                  ("jerk_energy_normalized", "damage_miner")])
+def test_no_reference_marker_covers_the_knee(front_table, pair):
+    # The committed front's knee lies at the paper's duration among the laws' markers
+    # there; spread sideways, one of them sat on its star.
+    from motionopt.plotting.pareto import LAW_COLORS, pareto_figure
+
+    fig = pareto_figure(front_table, *pair, title="t", reasons={}, laws=list(LAW_COLORS))
+    fig.draw_without_rendering()
+    ax = fig.axes[0]
+    px = fig.dpi / 72.0
+    (star,) = [ln for ln in ax.lines if ln.get_marker() == "*"]
+    knee = star.get_transform().transform(np.column_stack(star.get_data()))[0]
+    reach = 0.5 * star.get_markersize() * px
+    others = [ln for ln in ax.lines if ln.get_marker() not in ("None", "", " ", "*", "o")]
+    assert len(others) >= 8
+    for ln in others:
+        centre = ln.get_transform().transform(np.column_stack(ln.get_data()))[0]
+        assert np.hypot(*(centre - knee)) >= reach + 0.5 * ln.get_markersize() * px, \
+            ln.get_marker()

@@ -53,19 +53,27 @@ def test_pareto_figure_labels_knee_and_ends_with_T_and_peaks(front_table):
     assert len(notes) == 3 and all("m/s²" in n and "m/s³" in n for n in notes)
 
 
-@pytest.mark.parametrize("pair", [("move_duration_s", "jerk_energy_normalized"),
-                                  ("move_duration_s", "damage_miner"),
-                                  ("jerk_energy_normalized", "damage_miner")])
+#: The three pairs of objectives of a Pareto figure.
+PAIRS = [("move_duration_s", "jerk_energy_normalized"), ("move_duration_s", "damage_miner"),
+         ("jerk_energy_normalized", "damage_miner")]
+
+
+def _drawn(front_table, pair):
+    """The committed front's figure of ``pair``, drawn (its final layout): (fig, axes)."""
+    from motionopt.plotting.pareto import LAW_COLORS, pareto_figure
+
+    fig = pareto_figure(front_table, *pair, title="t", reasons={}, laws=list(LAW_COLORS))
+    fig.draw_without_rendering()
+    return fig, fig.axes[0]
+
+
+@pytest.mark.parametrize("pair", PAIRS)
 def test_callouts_cover_no_marker_tag_or_other_callout(front_table, pair):
     # The committed front crowds the laws, Ruckig references and eleven front points at
     # the paper's duration; the knee sits in that cluster.
     from matplotlib.text import Text
 
-    from motionopt.plotting.pareto import LAW_COLORS, pareto_figure
-
-    fig = pareto_figure(front_table, *pair, title="t", reasons={}, laws=list(LAW_COLORS))
-    fig.draw_without_rendering()
-    ax = fig.axes[0]
+    fig, ax = _drawn(front_table, pair)
     callouts = [t for t in ax.texts if "T = " in t.get_text()]
     tags = [t for t in ax.texts if t not in callouts]
     assert len(callouts) == 3
@@ -82,9 +90,7 @@ def test_callouts_cover_no_marker_tag_or_other_callout(front_table, pair):
         assert not any(b.overlaps(o) for o in others), callouts[i].get_text()
 
 
-@pytest.mark.parametrize("pair", [("move_duration_s", "jerk_energy_normalized"),
-                                  ("move_duration_s", "damage_miner"),
-                                  ("jerk_energy_normalized", "damage_miner")])
+@pytest.mark.parametrize("pair", PAIRS)
 def test_law_tags_sit_by_their_marker_and_cover_no_other_marker_or_label(front_table, pair):
     # The committed front's cluster at the paper's duration: eleven law and Ruckig
     # markers and the knee within ~40 px, where tags at one fixed offset ran into each
@@ -92,11 +98,9 @@ def test_law_tags_sit_by_their_marker_and_cover_no_other_marker_or_label(front_t
     from matplotlib.text import Text
     from matplotlib.transforms import Transform
 
-    from motionopt.plotting.pareto import _TAG_RADII_PT, LAW_COLORS, pareto_figure
+    from motionopt.plotting.pareto import _TAG_RADII_PT
 
-    fig = pareto_figure(front_table, *pair, title="t", reasons={}, laws=list(LAW_COLORS))
-    fig.draw_without_rendering()
-    ax = fig.axes[0]
+    fig, ax = _drawn(front_table, pair)
     tags = [t for t in ax.texts if "T = " not in t.get_text()]
     assert len(tags) >= 8
     lines = [ln for ln in ax.lines if ln.get_marker() not in ("None", "", " ")]
@@ -260,17 +264,11 @@ def test_heatmaps_share_one_colour_scale_per_metric(tmp_path, monkeypatch):
     plt.close(fig)
 
 
-@pytest.mark.parametrize("pair", [("move_duration_s", "jerk_energy_normalized"),
-                                  ("move_duration_s", "damage_miner"),
-                                  ("jerk_energy_normalized", "damage_miner")])
+@pytest.mark.parametrize("pair", PAIRS)
 def test_no_reference_marker_covers_the_knee(front_table, pair):
     # The committed front's knee lies at the paper's duration among the laws' markers
     # there; spread sideways, one of them sat on its star.
-    from motionopt.plotting.pareto import LAW_COLORS, pareto_figure
-
-    fig = pareto_figure(front_table, *pair, title="t", reasons={}, laws=list(LAW_COLORS))
-    fig.draw_without_rendering()
-    ax = fig.axes[0]
+    fig, ax = _drawn(front_table, pair)
     px = fig.dpi / 72.0
     (star,) = [ln for ln in ax.lines if ln.get_marker() == "*"]
     knee = star.get_transform().transform(np.column_stack(star.get_data()))[0]

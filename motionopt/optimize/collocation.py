@@ -253,6 +253,7 @@ class MoveNLP:
         self._build()
         self._solvers: dict[bool, ca.Function] = {}
         self._stop: _StopOnInterrupt | None = None
+        self._guess_fn: ca.Function | None = None
         self.build_time_s = time.perf_counter() - t_build
 
     # ------------------------------------------------------------------ scaling
@@ -637,10 +638,8 @@ class MoveNLP:
         brake = np.asarray(run.brake[run.keep])
         brake = np.concatenate([[brake[0]], brake])
         n = t.size
-        y = np.asarray(pm.outputs.map(n)(xs, refs, brake.reshape(1, -1)))
-        jerk_payload = np.asarray(self.model.payload_jerk.map(n)(xs, refs, brake.reshape(1, -1))
-                                  ).ravel()
-        torque = y[pm.output_names.index(self._torque_output())]
+        torque, jerk_payload = (np.asarray(v).ravel() for v in self._guess_outputs().map(n)(
+            xs, refs, brake.reshape(1, -1)))
         rate = np.gradient(torque, t)
         filt = highpass_states(t, torque, self.st.highpass_hz)
         f_hp, g_hp = highpass_matrices(self.st.highpass_hz)
@@ -662,6 +661,23 @@ class MoveNLP:
                                np.asarray(params.jerk_m_s3) / self.j_scale, z.ravel(order="F"),
                                [max(tq_pts.max(), 0.0) + 1e-3], [min(tq_pts.min(), 0.0) - 1e-3],
                                tq_pts])
+
+    def _guess_outputs(self) -> ca.Function:
+        """``(x, ref, brake) -> (counted torque [N m], payload jerk [m/s^3])`` of the NLP
+        model at one point, compiled (:func:`motionopt.plant.compiled.compiled`): a start
+        evaluates it at every step of its simulation, ~6000 for a 6 s move (interpreted
+        maps of all the model's outputs took 0.04 s of a 0.11 s start)."""
+        if self._guess_fn is None:
+            from motionopt.plant.compiled import compiled
+
+            pm = self.model.plant_model
+            x, ref, brake = ca.SX.sym("x", pm.nx), ca.SX.sym("ref", 3), ca.SX.sym("brake")
+            y = pm.outputs(x, ref, brake)
+            torque = y[pm.output_names.index(self._torque_output())]
+            self._guess_fn = compiled(ca.Function(
+                "guess_outputs", [x, ref, brake],
+                [torque, self.model.payload_jerk(x, ref, brake)]))
+        return self._guess_fn
 
     # ------------------------------------------------------------------ solve
 

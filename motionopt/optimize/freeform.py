@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from motionopt.errors import ParameterError
@@ -201,11 +202,13 @@ class FreeformTrajectory(Trajectory):
         tau = t - self.t_start_s
         if xp.name == "casadi":
             uc = xp.clip(tau, 0.0, T)
-            # A flat if_else chain per coefficient (constants only): the polynomial
-            # below appears once in the expression graph.
+            # One flat if_else chain of the five coefficients (constants only, one
+            # comparison a piece): the polynomial below appears once in the expression
+            # graph. (A chain per coefficient built the same expression 5x slower: ~20 ms
+            # of SWIG calls for 60 pieces, in every start and every verification.)
             starts = [float(s) for s in c[:, 0]]
-            tk, xk, vk, ak, jk = (select_by_start(uc, starts, [float(v) for v in c[:, i]], xp)
-                                  for i in range(5))
+            coef = select_by_start(uc, starts, [ca.DM(row) for row in c[:, :5]], xp)
+            tk, xk, vk, ak, jk = (coef[i] for i in range(5))
         else:
             uc = np.clip(tau, 0.0, T)
             k = np.clip(np.floor(uc / self._dt), 0, c.shape[0] - 1).astype(int)

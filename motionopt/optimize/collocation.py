@@ -233,7 +233,7 @@ class MoveNLP:
         # end_refinement_pieces split in end_refinement_split), the reference piece of
         # each interval and its fraction of T. One jerk a piece whatever the split.
         sub = np.ones(self.n_move, dtype=int)
-        k = min(o.end_refinement_pieces, self.n_move // 2)
+        self._end_pieces = k = min(o.end_refinement_pieces, self.n_move // 2)
         if k:
             sub[:k] = sub[-k:] = o.end_refinement_split
         self.piece_of = np.repeat(np.arange(self.n_move), sub)
@@ -512,10 +512,10 @@ class MoveNLP:
                 f"Radau {self.scheme.degree}")
 
     def _refinement_text(self) -> str:
-        k, m = self.opt.end_refinement_pieces, self.opt.end_refinement_split
-        if k == 0 or m == 1:
+        if self._uniform:
             return ""
-        return f" (the first and last {k} split in {m})"
+        return (f" (the first and last {self._end_pieces} split in "
+                f"{self.opt.end_refinement_split})")
 
     def _solver(self, warm: bool) -> ca.Function:
         if warm not in self._solvers:

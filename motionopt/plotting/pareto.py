@@ -126,13 +126,14 @@ def _spread(fig: Any, ax: Any, movable: list,
     offsets, group = _dodge(ax, xy)
     px = fig.dpi / 72.0
     radius = np.array([0.5 * line.get_markersize() * px for line, _, _, _ in movable])
+    disp = ax.transData.transform(xy)  # the markers before any shift [px]
     for x, y, r_pt in keep_clear:
         centre = ax.transData.transform((x, y))
         for g in np.unique(group):
             mine = group == g
-            disp = ax.transData.transform(xy[mine]) + np.column_stack(
-                [offsets[mine] * px, np.zeros(int(mine.sum()))])
-            offsets[mine] += _clear_of(disp, radius[mine], centre, r_pt * px) / px
+            shifted = disp[mine] + np.column_stack([offsets[mine] * px,
+                                                    np.zeros(int(mine.sum()))])
+            offsets[mine] += _clear_of(shifted, radius[mine], centre, r_pt * px) / px
     for (line, note, _, _), dx in zip(movable, offsets, strict=True):
         shift = ax.transData + ScaledTranslation(dx / 72.0, 0.0, fig.dpi_scale_trans)
         line.set_transform(shift)

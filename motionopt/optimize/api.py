@@ -78,10 +78,6 @@ BACKOFF_CAP = 0.9
 #: quintic polynomial is the plainest smooth move.
 GUESS_LAWS: tuple[str, ...] = ("modified_sinusoidal", "polynomial", "trigonometric_jerk")
 
-#: Cold starts of a time optimum (see :func:`_collocation`).
-COLD_TIME_STARTS = 2
-
-
 @dataclass(frozen=True)
 class OptimumResult:
     """An optimum and its verification.
@@ -401,15 +397,13 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
     built = _move_nlp.cache_info().currsize > cached
     t_build = time.perf_counter() - t0 if built else 0.0
     failures: list[_Failed] = []
-    found: list[tuple[str, _Loop, float]] = []
-    # The time optimum has local optima about one period of the wire-payload mode apart
-    # (measured on the case study: 3.71 s and 4.08 s, reached from different starts):
-    # a cold time optimum is solved from two law guesses; the shorter after the first
-    # solve and verification is backed off to the end (the back-off moves T by ~1 %, the
-    # optima are ~10 % apart; the back-off's re-solve is the costly part, 50-60
-    # iterations on the case study: done once, not per start).
-    wanted = COLD_TIME_STARTS if (spec.kind == "time" and start is None) else 1
-    first_rounds = 1 if wanted > 1 else BACKOFF_ROUNDS
+    # One start, the next only when it fails. (The time optimum was once solved from two
+    # law guesses, for local optima about one wire period apart, 3.71 s and 4.08 s on an
+    # earlier model of the case study. Measured on the present models: the first solve
+    # from each of the three law guesses reaches the same time optimum on the case study
+    # and on the second test machine, both moves, feedforward on and off, payload 4 t and
+    # 8 t, wire stiffness halved, 40 intervals; the second start cost 0.7-1.5 s a time
+    # optimum and never shortened it.)
     initial = bound_backoff(spec, start, nlp)
     for label, first in _starts(problem, case, nlp, spec, start, retry_from):
         t_solver = time.perf_counter()
@@ -417,40 +411,12 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
         t_build += time.perf_counter() - t_solver
         t_start = time.perf_counter()
         try:
-            res = _backoff_loop(problem, case, nlp, spec, first, first_rounds,
-                                initial=initial)
+            res = _backoff_loop(problem, case, nlp, spec, first, initial=initial)
         except _Failed as exc:
             failures.append(_Failed(f"{label}: {exc.what}", exc.sol))
             continue
-        found.append((label, res, time.perf_counter() - t_start))
-        if len(found) >= wanted:
-            break
-    wall = sum(f[2] for f in found)
-    shorter = " (the shorter of " + ", ".join(
-        f"{f[1].ev.move_duration_s:.3f} s" for f in found) + f" from {len(found)} cold " \
-        "starts after their first solve)" if len(found) > 1 else ""
-    # The shortest first: backed off to the end, it is the answer if it verifies; else
-    # the next (verified before shorter, as a cold start's answer must be).
-    ranked = sorted(found, key=lambda f: f[1].ev.move_duration_s)
-    finished: list[tuple[str, _Loop]] = []
-    for label, res, _ in ranked:
-        t_start = time.perf_counter()
-        try:
-            res = _backoff_loop(problem, case, nlp, spec, None,
-                                BACKOFF_ROUNDS - res.rounds, resume=res)
-        except _Failed as exc:
-            failures.append(_Failed(f"{label}: {exc.what}", exc.sol))
-            continue
-        finally:
-            wall += time.perf_counter() - t_start
-        finished.append((label, res))
-        if _verified(spec, res.ev):
-            break
-    if finished:
-        label, res = min(finished, key=lambda f: (not _verified(spec, f[1].ev),
-                                                  f[1].ev.move_duration_s))
-        return _result(problem, case, nlp, spec, res, label + shorter, failures, wall,
-                       t_build, initial)
+        return _result(problem, case, nlp, spec, res, label, failures,
+                       time.perf_counter() - t_start, t_build, initial)
     last = failures[-1].sol if failures else None
     which = ", ".join(last.binding) if last is not None and last.binding else \
         "no single limit"
@@ -462,8 +428,7 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
 def _starts(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec, start: Any,
             retry_from: Sequence[OptimumResult]) -> list[tuple[str, Any]]:
     """The starts to try in order: the given one (or the first law guess), the nearest
-    verified optimum offered, then one more law guess (the time objective's two cold
-    starts are the first two law guesses)."""
+    verified optimum offered, then one more law guess."""
     o = problem.optimize
     t0 = spec.max_time_s if spec.max_time_s is not None else 1.2 * case.reference_duration_s
     t0 = min(max(t0, o.min_duration_s), o.max_duration_s)
@@ -512,31 +477,17 @@ class _Loop:
     backoff: dict[str, float]
     rounds: int
     iterations: int
-    #: The back-offs of the next round, the limits' repeat counts, and whether the loop
-    #: has ended (verified, or the simulation failed): what a resumed loop starts from.
-    pending: dict[str, float] = field(default_factory=dict)
-    repeats: dict[str, int] = field(default_factory=dict)
-    done: bool = False
 
 
 def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
-                  first: Any, rounds: int = BACKOFF_ROUNDS, resume: _Loop | None = None,
-                  initial: dict[str, float] | None = None) -> _Loop:
+                  first: Any, initial: dict[str, float] | None = None) -> _Loop:
     """Solve, verify on the full model, tighten the limits by the model's error there
     (:func:`next_backoff`) and the JE and D bounds by theirs, solve again (warm); at most
-    ``rounds`` solves, or ``rounds`` more from where ``resume`` stopped. ``initial``: the
-    back-offs of the first solve (:func:`bound_backoff`)."""
-    if resume is not None:
-        sol, ev, iters, done_rounds = resume.sol, resume.ev, resume.iterations, resume.rounds
-        backoff, used, repeats = dict(resume.pending), dict(resume.backoff), \
-            dict(resume.repeats)
-        if resume.done:
-            return resume
-    else:
-        sol, ev, iters, done_rounds = first, None, 0, 0
-        backoff, used, repeats = dict(initial or {}), {}, {}
-    done = False
-    for _ in range(rounds):
+    :data:`BACKOFF_ROUNDS` solves. ``initial``: the back-offs of the first solve
+    (:func:`bound_backoff`)."""
+    sol, ev, iters, done_rounds = first, None, 0, 0
+    backoff, used, repeats = dict(initial or {}), {}, {}
+    for _ in range(BACKOFF_ROUNDS):
         used = dict(backoff)
         try:
             new = nlp.solve(spec, sol, backoff=backoff)
@@ -553,13 +504,11 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
         ev = evaluate_trajectory(problem, case, FreeformTrajectory(
             case.displacement_m, sol.params, x0=case.start_position_m), "full")
         if not ev.success:
-            done = True
             break
         excess = limit_excess(problem, ev)
         over = spec.unmet_bounds(ev.move_duration_s, ev.jerk_energy_normalized,
                                  ev.damage_miner)
         if not excess and not over:
-            done = True
             break
         backoff = next_backoff(backoff, excess, sol.limit_values, limit_values(problem, ev),
                                repeats)
@@ -578,7 +527,7 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
                 else value
             backoff[name] = min(max(backoff.get(name, 0.0) + BACKOFF_MARGIN,
                                     gap + BACKOFF_MARGIN), BACKOFF_CAP)
-    return _Loop(sol, ev, used, done_rounds, iters, backoff, repeats, done)
+    return _Loop(sol, ev, used, done_rounds, iters)
 
 
 def bound_backoff(spec: ObjectiveSpec, start: Any, nlp: Any = None) -> dict[str, float]:

@@ -45,6 +45,22 @@ def test_time_optimum_is_a_verified_free_form_move(problem, case, time_optimum):
     assert res.build_time_s >= 0.0 and res.evaluations > 0
 
 
+def test_every_law_guess_reaches_the_same_time_optimum(problem, case):
+    """The premise of a single cold start for the time optimum: the first solve from each
+    of the law guesses that the retries use ends at one optimum, not at local optima a
+    wire period apart (as on an earlier model of the case study, 3.71 s and 4.08 s). If a
+    model change breaks this, the time objective needs a multi-start again."""
+    nlp = api.move_nlp(problem)
+    spec = objective_spec("time")
+    t0 = 1.2 * case.reference_duration_s
+    durations = []
+    for name, guess in api.law_guesses(problem, case, nlp.n_move, t0):
+        sol = nlp.solve(spec, guess)
+        assert sol.success, f"{name}: {sol.status}"
+        durations.append(sol.move_duration_s)
+    assert max(durations) - min(durations) < 1e-3 * min(durations), durations
+
+
 @pytest.mark.parametrize("objective, bound", [("time", None), ("jerk", 1.2), ("damage", 1.2),
                                               ("weighted", None)])
 def test_free_form_is_never_worse_than_the_family_optimum_it_starts_from(

@@ -38,8 +38,11 @@ parameters, so a front or a sweep solves the same NLP again without rebuilding i
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import dataclasses
+import functools
 import math
+import os
 import signal
 import threading
 import time
@@ -109,6 +112,51 @@ WARM_OPTIONS: dict[str, Any] = {
     "warm_start_slack_bound_push": 1e-6,
     "warm_start_mult_bound_push": 1e-6,
 }
+
+#: Environment variables by which a user sets OpenBLAS's thread count himself.
+BLAS_THREAD_VARIABLES: tuple[str, ...] = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS",
+                                          "OMP_NUM_THREADS")
+
+
+#: Names under which CasADi's IPOPT plugin loads its OpenBLAS (the soname MUMPS links on
+#: Linux, the install name on macOS). A wheel ships the library as copies under several
+#: names, so it is looked up among the libraries already loaded, not by file.
+CASADI_OPENBLAS_NAMES: tuple[str, ...] = ("libcasadi-tp-openblas.so.0",
+                                          "libcasadi-tp-openblas.0.dylib")
+
+
+@functools.cache
+def single_threaded_blas() -> int | None:
+    """Run the OpenBLAS bundled with CasADi, which IPOPT's MUMPS factorises with, on one
+    thread; once per process, after an IPOPT solver is built (which loads it), and not
+    where the user has set its thread count (:data:`BLAS_THREAD_VARIABLES`).
+
+    MUMPS's fronts here are small (at most ~145 wide on the case study): a second BLAS
+    thread only synchronises. Measured on the case study's 15-point front (2 cores,
+    alternating runs, the same IPOPT iterations): alone, the same wall time (15-18 s)
+    and 15 % less CPU time (it equals the wall time; OpenBLAS's default two threads took
+    19-22 s of CPU); two fronts at once in two processes on the two cores, 21-23 s for
+    the pair instead of 25-27 s. The simulator's LU (cvodes, 33 states) runs on one
+    thread either way.
+
+    Returns
+    -------
+    int or None
+        The thread count the loaded OpenBLAS reports afterwards; None where it was left
+        alone (set by the user, not loaded, or a platform without ``RTLD_NOLOAD``).
+    """
+    no_load = getattr(os, "RTLD_NOLOAD", None)
+    if no_load is None or any(name in os.environ for name in BLAS_THREAD_VARIABLES):
+        return None
+    for name in CASADI_OPENBLAS_NAMES:
+        try:
+            lib = ctypes.CDLL(name, mode=no_load | os.RTLD_GLOBAL)
+            lib.openblas_set_num_threads(1)
+            return int(lib.openblas_get_num_threads())
+        except (OSError, AttributeError):  # not loaded under that name, or another BLAS
+            continue
+    return None
+
 
 #: The named limits of the NLP, in the names of the verification's violations.
 LIMIT_GROUPS: tuple[str, ...] = (
@@ -531,6 +579,7 @@ class MoveNLP:
                 "move_warm" if warm else "move", "ipopt", self._nlp,
                 {"print_time": False, "show_eval_warnings": False,
                  "iteration_callback": self._stop, "ipopt": opts} | self._derivatives)
+            single_threaded_blas()
         return self._solvers[warm]
 
     # ------------------------------------------------------------------ bounds

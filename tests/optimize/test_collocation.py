@@ -151,6 +151,28 @@ def test_end_refinement_resolves_narrow_friction_where_a_move_starts_and_stops(
     assert np.max(e_r) <= np.max(e_u) * (1.0 + 1e-6)
 
 
+def test_the_blas_that_mumps_loads_runs_on_one_thread(problem):
+    """After an IPOPT solver is built, every copy of CasADi's OpenBLAS mapped into the
+    process reports one thread (read from the process's own memory map, not from the
+    name the package looks it up by: a wheel ships it as copies under several names)."""
+    import ctypes
+
+    from motionopt.optimize.api import move_nlp
+    from motionopt.optimize.collocation import BLAS_THREAD_VARIABLES
+
+    if not os.path.exists("/proc/self/maps"):
+        pytest.skip("needs Linux's /proc to see which libraries are loaded")
+    if any(name in os.environ for name in BLAS_THREAD_VARIABLES):
+        pytest.skip("the user's thread count is left alone")
+    move_nlp(problem).prepare()
+    with open("/proc/self/maps") as maps:
+        mapped = sorted({line.split()[-1] for line in maps if "casadi-tp-openblas" in line})
+    if not mapped:
+        pytest.skip("this CasADi build links another BLAS")
+    for path in mapped:
+        assert ctypes.CDLL(path).openblas_get_num_threads() == 1, path
+
+
 @pytest.mark.parametrize("delay_s", [0.02, 0.3])
 def test_an_interrupt_stops_the_solve_and_reaches_the_caller(problem, case, delay_s):
     """CasADi swallows a KeyboardInterrupt raised in a function evaluation: the solver

@@ -3,7 +3,8 @@
 Four panels share the budget axis: the largest v_max, a_max and j_max to give the
 drive's generator, and the move time it then runs, beside the free-form point-table
 optimum of the same budget. Only computed points are drawn (markers, no lines: nothing
-is known between two budgets).
+is known between two budgets). The move times are labelled beside their markers, clear of
+each other (:mod:`motionopt.plotting.labels`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from motionopt.plotting import write_png
+from motionopt.plotting.labels import TAG_RADII_PT, place_labels
 
 __all__ = ["plot_limits", "limits_figure"]
 
@@ -38,24 +40,27 @@ def _budget_axis(rows: list[Any]) -> tuple[np.ndarray, str, list[str] | None]:
 
 
 def _label_times(ax: Any, x: np.ndarray, rows: list[Any], met: list[int],
-                 pts: list[int]) -> None:
-    """Label each move time; of two at one budget, the longer above, the shorter below."""
-    for k in set(met) | set(pts):
-        r = rows[k]
-        labels = []
-        if k in met:
-            labels.append((r.point.move_duration_s, f"{r.point.move_duration_s:.2f} s", "C0"))
-        if k in pts:
-            t_pt = r.pointtable.verification.move_duration_s
-            saved = r.time_saved_fraction()
-            text = f"{t_pt:.2f} s" + (f" ({-100 * saved:+.1f} %)" if math.isfinite(saved)
-                                      else "")
-            labels.append((t_pt, text, "0.3"))
-        labels.sort(key=lambda item: -item[0])
-        for n, (t, text, color) in enumerate(labels):
-            below = n == 1 or (len(labels) == 1 and color != "C0")
-            ax.annotate(text, (x[k], t), textcoords="offset points",
-                        xytext=(7, -12 if below else 5), fontsize=8, color=color)
+                 pts: list[int]) -> list[Any]:
+    """Label each move time (the generator's in its colour, the point table's grey, with
+    its saving): the labels, the generator's first, to be placed on the final layout
+    (:func:`place_labels`)."""
+    generator, table = [], []
+    for k in sorted(met):
+        t = rows[k].point.move_duration_s
+        generator.append(_time_label(ax, x[k], t, f"{t:.2f} s", "C0"))
+    for k in sorted(pts):
+        t = rows[k].pointtable.verification.move_duration_s
+        saved = rows[k].time_saved_fraction()
+        text = f"{t:.2f} s" + (f" ({-100 * saved:+.1f} %)" if math.isfinite(saved) else "")
+        table.append(_time_label(ax, x[k], t, text, "0.3"))
+    return generator + table
+
+
+def _time_label(ax: Any, x: float, t: float, text: str, color: str) -> Any:
+    """One move-time label at ``(x, t)``, with a leader line shown when placed away."""
+    return ax.annotate(text, (x, t), textcoords="offset points", xytext=(7, 5), fontsize=8,
+                       color=color, arrowprops={"arrowstyle": "-", "lw": 0.6, "color": color,
+                                                "shrinkA": 0, "shrinkB": 4})
 
 
 def plot_limits(result: Any, path: str | Path, dpi: int = 120) -> Path:
@@ -107,7 +112,7 @@ def limits_figure(result: Any) -> Any:
     for k in pts:
         ax_t.plot(x[k], rows[k].pointtable.verification.move_duration_s, "D", ms=6,
                   color="0.45", mfc="0.75")
-    _label_times(ax_t, x, rows, met, pts)
+    notes = _label_times(ax_t, x, rows, met, pts)
     ax_t.set_ylabel("move time [s]")
     ax_t.grid(True, alpha=0.3)
     for ax in axes[1]:
@@ -144,4 +149,10 @@ def limits_figure(result: Any) -> Any:
         title += f"\nnot met (no point): {'; '.join(unmet)}"
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0.0, 0.11, 1.0, 1.0))
+    # Each time label beside its marker, clear of the others and of every marker (two
+    # budgets' labels ran into each other where their times were close); where budgets
+    # crowd, the generator's times first, and a label with no free place is left out
+    # (the table has every time).
+    fig.draw_without_rendering()
+    place_labels(fig, ax_t, [(note, TAG_RADII_PT) for note in notes], drop_colliding=True)
     return fig

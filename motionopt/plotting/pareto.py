@@ -24,6 +24,7 @@ import numpy as np
 from motionopt.fileio import atomic_write_bytes
 from motionopt.optimize.pareto import row_law
 from motionopt.plotting import png_bytes, readable_log_axis
+from motionopt.plotting.labels import CALLOUT_RADII_PT, TAG_RADII_PT, place_labels
 
 __all__ = ["plot_pareto", "pareto_figure", "front_figure", "write_pareto_figures",
            "PAIR_LABELS", "LAW_COLORS", "LAW_TAGS"]
@@ -115,7 +116,7 @@ def _clear_of(disp: np.ndarray, radius: np.ndarray, centre: np.ndarray,
 def _spread(fig: Any, ax: Any, movable: list,
             keep_clear: Sequence[tuple[float, float, float]] = ()) -> None:
     """Shift markers that sit on top of each other sideways (on the final layout), each
-    tag's point with its marker (:func:`_place_labels` then places the tag); a group
+    tag's point with its marker (:func:`place_labels` then places the tag); a group
     that touches one of ``keep_clear`` (``(x, y, radius [pt])``: the knee's star) moves
     sideways off it as one."""
     from matplotlib.transforms import ScaledTranslation
@@ -180,7 +181,7 @@ def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
     The reference rows' markers and tags are appended to ``movable`` as (line,
     annotation or None, x, y), and the knee's star to ``keep_clear`` as (x, y, radius
     [pt]), for :func:`_spread` once the layout is final; the labels of the knee and the
-    front's ends to ``callouts``, for :func:`_place_labels`.
+    front's ends to ``callouts``, for :func:`place_labels`.
     """
     from matplotlib.lines import Line2D
 
@@ -230,7 +231,7 @@ def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
                                fontsize=7, color="0.15" if feasible else "0.45",
                                arrowprops={"arrowstyle": "-", "color": "0.55", "lw": 0.5,
                                            "shrinkA": 0.0, "shrinkB": 4.0})
-            # Out of the layout: placed inside the axes after it (_place_labels); in it,
+            # Out of the layout: placed inside the axes after it (place_labels); in it,
             # a tag at its first offset past the frame shrank the axes on the first draw
             # and no longer on the next, so every label moved against the markers.
             note.set_in_layout(False)
@@ -245,7 +246,7 @@ def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
                             text + ("" if feasible else "\n" + textwrap.fill(
                                 f"hollow: infeasible, {why}", 44, initial_indent="  ",
                                 subsequent_indent="  "))))
-    # The knee first: it gets the emptiest place (see _place_labels).
+    # The knee first: it gets the emptiest place (see place_labels).
     for k in sorted(_labelled(front, knee, y_name), key=lambda k: k != knee):
         callouts.append(ax.annotate(
             ("knee: " if k == knee else "") + _peaks_text(front[k]), (fx[k], fy[k]),
@@ -254,89 +255,6 @@ def _draw_pair(ax: Any, rows: list[dict[str, Any]], x_name: str, y_name: str,
             arrowprops={"arrowstyle": "-", "color": "0.5", "lw": 0.7}))
         callouts[-1].set_in_layout(False)  # as the tags'
     return handles
-
-
-#: Distances [points] and directions of the places a callout may take from its point.
-_CALLOUT_RADII_PT = (14.0, 24.0, 36.0, 52.0, 72.0, 100.0, 135.0)
-#: ... and a law's tag from its marker: near, so that it reads as the marker's; beyond
-#: :data:`_LEADER_FROM_PT` a thin leader line joins them.
-_TAG_RADII_PT = (5.0, 8.0, 12.0, 17.0, 24.0, 32.0)
-_LEADER_FROM_PT = 11.0
-#: Clearance [px] kept between labels (two tags closer than this read as one word).
-_GAP_PX = 4.0
-_CALLOUT_ANGLES = np.deg2rad(np.arange(0.0, 360.0, 22.5))
-
-
-def _place_labels(fig: Any, ax: Any, labels: list[tuple[Any, tuple[float, ...]]]) -> None:
-    """Move each label (an Annotation, in order, with the distances [points] it may take
-    from its point) to the place that covers the fewest markers, labels placed before
-    it, other texts and stretches of line, inside the axes (on the final layout, after
-    :func:`_spread`, in pixels). A label with a leader line shows it only when placed
-    beyond :data:`_LEADER_FROM_PT` (the callouts' boxes always)."""
-    # Text's extent of an Annotation is its text's own (the Annotation's includes the arrow).
-    from matplotlib.text import Text
-    from matplotlib.transforms import Bbox, Transform
-
-    if not labels:
-        return
-    notes = [note for note, _ in labels]
-    px = fig.dpi / 72.0
-    markers, sizes, curve = [], [], []
-    for line in ax.get_lines():
-        xy = line.get_transform().transform(np.column_stack(line.get_data()))
-        if line.get_marker() not in (None, "None", "", " "):
-            markers.append(xy)
-            sizes.append(np.full(len(xy), 0.5 * line.get_markersize() * px))
-        if line.get_linestyle() not in ("None", "", " ") and len(xy) > 1:
-            # The polyline sampled every ~4 px.
-            for a, b in itertools.pairwise(xy):
-                n = max(2, int(np.hypot(*(b - a)) / 4.0))
-                curve.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
-    pts = np.vstack(markers) if markers else np.zeros((0, 2))
-    radius = np.concatenate(sizes) if sizes else np.zeros(0)  # each marker's [px]
-    line_pts = np.vstack(curve) if curve else np.zeros((0, 2))
-    boxes = [Text.get_window_extent(t).padded(_GAP_PX) for t in ax.texts if t not in notes]
-    frame = ax.get_window_extent()
-    for note, radii in labels:
-        boxed = note.get_bbox_patch() is not None
-        ext = Text.get_window_extent(note)
-        pad = 6.0 if boxed else 2.0  # a round box's pad and its edge
-        w, h = ext.width + pad, ext.height + pad
-        # A tag's point may be its marker shifted sideways by _spread.
-        coords = note.xycoords if isinstance(note.xycoords, Transform) else ax.transData
-        anchor = coords.transform(note.xy)
-        # Its own marker is not in the way (a tag sits beside it).
-        mine = np.hypot(*(pts - anchor).T) <= 0.5 if not boxed else np.zeros(len(pts), bool)
-        others, reach = pts[~mine], radius[~mine] + 1.0
-        best = (math.inf, *note.xyann, 0.0)
-        for r in radii:
-            for ang in _CALLOUT_ANGLES:
-                dx, dy = r * math.cos(ang), r * math.sin(ang)
-                x0 = anchor[0] + dx * px - (w if dx < 0 else 0.0)
-                y0 = anchor[1] + dy * px - (h if dy < 0 else 0.0)
-                box = Bbox.from_bounds(x0, y0, w, h)
-                inside = (frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0
-                          and box.y1 <= frame.y1)
-                # Markers whose disc reaches into the box, not only their centres.
-                gap = np.hypot(np.maximum.reduce([box.x0 - others[:, 0], others[:, 0] - box.x1,
-                                                  np.zeros(len(others))]),
-                               np.maximum.reduce([box.y0 - others[:, 1], others[:, 1] - box.y1,
-                                                  np.zeros(len(others))]))
-                covered = int(np.count_nonzero(gap < reach))
-                crossed = box.count_contains(line_pts)
-                overlaps = sum(box.overlaps(b) for b in boxes)
-                score = (0.0 if inside else 1e4) + 10.0 * covered + 10.0 * overlaps \
-                    + 0.5 * crossed + 2.0 * r / radii[-1]
-                if score < best[0]:
-                    best = (score, dx, dy, r)
-        _, dx, dy, r = best
-        note.xyann = (dx, dy)
-        note.set_horizontalalignment("right" if dx < 0 else "left")
-        note.set_verticalalignment("top" if dy < 0 else "bottom")
-        if note.arrow_patch is not None and not boxed:
-            note.arrow_patch.set_visible(r > _LEADER_FROM_PT)
-        note.get_window_extent()  # the Annotation's: it moves the text to its new place
-        boxes.append(Text.get_window_extent(note).padded(_GAP_PX))
 
 
 def _reasons(rows: list[dict[str, Any]], given: Mapping[str, str] | None) -> dict[str, str]:
@@ -440,8 +358,8 @@ def pareto_figure(table: list[dict[str, Any]], x_name: str, y_name: str, *, titl
     fig.draw_without_rendering()  # the final layout: spreading works in real pixels
     _spread(fig, ax, movable, keep_clear)
     # The tags first, beside their markers; then the callouts, which may go further.
-    tags = [(note, _TAG_RADII_PT) for _, note, _, _ in movable if note is not None]
-    _place_labels(fig, ax, tags + [(note, _CALLOUT_RADII_PT) for note in callouts])
+    tags = [(note, TAG_RADII_PT) for _, note, _, _ in movable if note is not None]
+    place_labels(fig, ax, tags + [(note, CALLOUT_RADII_PT) for note in callouts])
     return fig
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -18,6 +19,29 @@ def front_table() -> list[dict]:
 
     with FRONT_CSV.open(newline="") as fh:
         return [{k: _cell(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+
+
+def _marker_discs(fig, ax):
+    """Centres [px] and radii [px] of the axes' markers."""
+    lines = [ln for ln in ax.lines if ln.get_marker() not in ("None", "", " ")]
+    centres = np.vstack([ln.get_transform().transform(np.column_stack(ln.get_data()))
+                         for ln in lines])
+    radii = np.concatenate([np.full(len(ln.get_xdata()), 0.5 * ln.get_markersize()
+                                    * fig.dpi / 72.0) for ln in lines])
+    return centres, radii
+
+
+def _reached(box, centres, radii):
+    """Which markers' discs reach into ``box`` (pixels)."""
+    gap = np.hypot(np.maximum(np.maximum(box.x0 - centres[:, 0], centres[:, 0] - box.x1), 0.0),
+                   np.maximum(np.maximum(box.y0 - centres[:, 1], centres[:, 1] - box.y1), 0.0))
+    return gap < radii
+
+
+def _distance_to(box, xy) -> float:
+    """From the point ``xy`` to the nearest point of ``box`` [px]."""
+    return float(np.hypot(max(box.x0 - xy[0], 0.0, xy[0] - box.x1),
+                          max(box.y0 - xy[1], 0.0, xy[1] - box.y1)))
 
 
 def _pair(front_table, y_name):
@@ -98,31 +122,23 @@ def test_law_tags_sit_by_their_marker_and_cover_no_other_marker_or_label(front_t
     from matplotlib.text import Text
     from matplotlib.transforms import Transform
 
-    from motionopt.plotting.pareto import _TAG_RADII_PT
+    from motionopt.plotting.labels import TAG_RADII_PT
 
     fig, ax = _drawn(front_table, pair)
     tags = [t for t in ax.texts if "T = " not in t.get_text()]
     assert len(tags) >= 8
-    lines = [ln for ln in ax.lines if ln.get_marker() not in ("None", "", " ")]
-    centres = np.vstack([ln.get_transform().transform(np.column_stack(ln.get_data()))
-                         for ln in lines])
-    radii = np.concatenate([np.full(len(ln.get_xdata()), 0.5 * ln.get_markersize()
-                                    * fig.dpi / 72.0) for ln in lines])
+    centres, radii = _marker_discs(fig, ax)
     boxes = [Text.get_window_extent(t) for t in ax.texts]
     for tag in tags:
         b = Text.get_window_extent(tag)
         assert isinstance(tag.xycoords, Transform)  # its marker's, spread sideways
         own = tag.xycoords.transform(tag.xy)
         # Beside its own marker: the nearest corner within the largest offset (+ its size).
-        near = np.hypot(max(b.x0 - own[0], 0.0, own[0] - b.x1),
-                        max(b.y0 - own[1], 0.0, own[1] - b.y1))
-        assert near <= (_TAG_RADII_PT[-1] + 1.0) * fig.dpi / 72.0, tag.get_text()
+        assert _distance_to(b, own) <= (TAG_RADII_PT[-1] + 1.0) * fig.dpi / 72.0, \
+            tag.get_text()
         # No other marker's disc reaches into the tag.
-        gap = np.hypot(np.maximum(np.maximum(b.x0 - centres[:, 0], centres[:, 0] - b.x1), 0.0),
-                       np.maximum(np.maximum(b.y0 - centres[:, 1], centres[:, 1] - b.y1), 0.0))
-        others = np.hypot(*(centres - own).T) > 0.5
-        assert not np.any((gap < radii) & others), (tag.get_text(), centres[(gap < radii)
-                                                                            & others])
+        hit = _reached(b, centres, radii) & (np.hypot(*(centres - own).T) > 0.5)
+        assert not np.any(hit), (tag.get_text(), centres[hit])
         assert not any(b.overlaps(o) for o in boxes if o is not boxes[ax.texts.index(tag)]), \
             tag.get_text()
 
@@ -279,3 +295,72 @@ def test_no_reference_marker_covers_the_knee(front_table, pair):
         centre = ln.get_transform().transform(np.column_stack(ln.get_data()))[0]
         assert np.hypot(*(centre - knee)) >= reach + 0.5 * ln.get_markersize() * px, \
             ln.get_marker()
+
+
+def _limits_row(budget: float, t_gen: float, t_pt: float) -> SimpleNamespace:
+    peaks = (2.0 + t_gen / 10, 1.0 / t_gen, 20.0 / t_gen**2)
+    point = SimpleNamespace(move_duration_s=t_gen, reached=("j_max_m_s3",),
+                            limits=SimpleNamespace(as_tuple=lambda: peaks))
+    table = SimpleNamespace(verification=SimpleNamespace(
+        move_duration_s=t_pt, v_max_m_s=peaks[0] + 0.05, a_max_m_s2=peaks[1] * 1.2,
+        j_max_m_s3=peaks[2] * 2.0))
+    return SimpleNamespace(
+        budget=SimpleNamespace(max_damage=budget, max_jerk_energy=None,
+                               describe=lambda: f"D <= {budget:g}"),
+        success=True, verified=True, point=point, pointtable=table,
+        pointtable_verified=True, time_saved_fraction=lambda: 1.0 - t_pt / t_gen)
+
+
+def _limits_result(times: list[tuple[float, float]]) -> SimpleNamespace:
+    budgets = np.geomspace(0.0014, 0.028, len(times))
+    return SimpleNamespace(rows=[_limits_row(b, *t) for b, t in zip(budgets, times, strict=True)],
+                           generator="ruckig", model="full", problem_name="winch",
+                           move_index=0)
+
+
+LIMITS_CASES = {
+    # The case study's committed limits, where two budgets' labels touched: all shown.
+    "five budgets": ([(5.75, 5.61), (5.02, 4.90), (4.55, 4.39), (4.17, 4.02), (3.93, 3.70)],
+                     10),
+    # Twice as many budgets, times closer still: the generator's times all shown, and
+    # most of the point table's (one without a free place may be left out).
+    "ten budgets": ([(5.8 - 0.2 * k, 5.7 - 0.2 * k) for k in range(10)], 18),
+}
+
+
+@pytest.mark.parametrize(("times", "shown"), LIMITS_CASES.values(), ids=LIMITS_CASES.keys())
+def test_limits_time_labels_sit_by_their_marker_and_cover_no_other(times, shown):
+    """The limits figure's move-time labels: each by its marker, none on another label
+    or marker, all inside the axes. The rows are stand-ins with the attributes the
+    figure reads; their times are those where labels at one fixed offset ran into each
+    other (the generator's and the point table's close at each budget, a budget's longer
+    time close to the next budget's shorter one)."""
+    from matplotlib.text import Text
+
+    from motionopt.plotting.labels import TAG_RADII_PT
+    from motionopt.plotting.limits import limits_figure
+
+    fig = limits_figure(_limits_result(times))
+    fig.draw_without_rendering()
+    ax = fig.axes[3]
+    assert ax.get_ylabel() == "move time [s]"
+    assert len(ax.texts) == 2 * len(times)
+    notes = [t for t in ax.texts if t.get_visible()]
+    assert len(notes) >= shown
+    generator = {f"{gen:.2f} s" for gen, _ in times}
+    assert generator <= {t.get_text() for t in notes}
+    frame = ax.get_window_extent()
+    centres, radii = _marker_discs(fig, ax)
+    boxes = [Text.get_window_extent(t) for t in notes]
+    for i, (note, b) in enumerate(zip(notes, boxes, strict=True)):
+        assert frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0 \
+            and b.y1 <= frame.y1, note.get_text()
+        assert not any(b.overlaps(o) for j, o in enumerate(boxes) if j != i), note.get_text()
+        own = ax.transData.transform(note.xy)
+        assert _distance_to(b, own) <= (TAG_RADII_PT[-1] + 1.0) * fig.dpi / 72.0, \
+            note.get_text()
+        assert not np.any(_reached(b, centres, radii)), note.get_text()
+    # The labels say the times and the point table's saving, each at its own marker.
+    expected = {(round(gen, 6), f"{gen:.2f} s") for gen, _ in times} | {
+        (round(pt, 6), f"{pt:.2f} s ({-100 * (1 - pt / gen):+.1f} %)") for gen, pt in times}
+    assert {(round(t.xy[1], 6), t.get_text()) for t in notes} <= expected

@@ -86,13 +86,14 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from motionopt.fileio import output_set
-    from motionopt.interrupts import raise_if_interrupted
+    from motionopt.interrupts import hold_to_exit, raise_if_interrupted
 
     if not getattr(args, "output_set", True):
         # The command publishes its own files (a sweep appends a journal as it goes).
         _check_outputs(args)
         code = int(args.func(args) or 0)
         raise_if_interrupted()
+        hold_to_exit()
         return code
     with output_set():
         _check_outputs(args)
@@ -100,6 +101,10 @@ def _run(args: argparse.Namespace) -> int:
         # An interrupt that C code swallowed (a CasADi call returning an error) is
         # still an interrupt: the run's files are discarded, no verdict is printed.
         raise_if_interrupted()
+        # The run is complete: its files are published next, and a signal from here on
+        # comes too late to stop it (it could land after the renames, and the run would
+        # exit "interrupted" with its new files in place).
+        hold_to_exit()
     return code
 
 

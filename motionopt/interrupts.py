@@ -17,6 +17,9 @@ line to :func:`unwrapped_stderr`.
 
 :func:`deferred` holds signals back for a few lines that must not be cut in two (the
 renames that publish a set of result files); the signal is raised when it ends.
+:func:`hold_to_exit` holds them for the rest of the command, once its results are
+complete: a signal then comes too late to stop it (it would cut between the published
+files and the exit code: exit 130 with the new files in place).
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ __all__ = [
     "pending",
     "raise_if_interrupted",
     "deferred",
+    "hold_to_exit",
     "reset",
     "unwrapped_stderr",
 ]
@@ -63,9 +67,17 @@ def raise_if_interrupted() -> None:
 
 
 def reset() -> None:
-    """Forget a received signal (a new command run in the same process)."""
+    """Forget a received signal and any hold (a new command run in the same process)."""
     _state["signum"] = None
     _state["held"] = None
+    _state["defer"] = 0
+
+
+def hold_to_exit() -> None:
+    """Hold SIGINT/SIGTERM back until the command ends (its results are complete; see
+    the module doc): a signal that arrives later only sets the flag, never raises.
+    :func:`install` (the next command) lifts the hold."""
+    _state["defer"] += 1
 
 
 def _handler(signum: int, frame: Any) -> None:

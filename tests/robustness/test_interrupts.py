@@ -329,3 +329,25 @@ def test_deferred_holds_a_signal_until_the_block_ends(handlers):
             time.sleep(0.05)
             done.append(True)  # not cut short
     assert done == [True]
+
+
+def test_a_signal_after_the_run_is_complete_does_not_make_it_interrupted(tmp_path, capsys,
+                                                                         monkeypatch):
+    """A signal that lands while (or just after) a finished run's files are renamed into
+    place comes too late to stop it: the run exits with its own code, the files are the
+    new ones. (Found by test_simulate: exit 130 with the new set published.)"""
+    from motionopt.cli import main
+    from motionopt.fileio import OutputSet
+
+    publish = OutputSet.commit
+
+    def publish_then_signal(self):
+        publish(self)
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # the handler runs here
+
+    monkeypatch.setattr(OutputSet, "commit", publish_then_signal)
+    plot = tmp_path / "p.png"
+    assert main(["profiles", "--plot", str(plot)]) == 0
+    assert plot.stat().st_size > 0
+    assert "interrupted" not in capsys.readouterr().err

@@ -351,3 +351,5 @@ def test_a_signal_after_the_run_is_complete_does_not_make_it_interrupted(tmp_pat
     assert main(["profiles", "--plot", str(plot)]) == 0
     assert plot.stat().st_size > 0
     assert "interrupted" not in capsys.readouterr().err
+    assert interrupts.pending() is None  # nor does it stop what this process does next
+    interrupts.raise_if_interrupted()

@@ -274,9 +274,20 @@ def speed_controller(
     return torque_enable * torque, torque_enable * dz, raw, limit
 
 
+#: Width of the smooth ``|T|`` in the flux reference, as a fraction of a motor's torque
+#: limit: scale-free, so that one motor of twice the size runs as two (a fixed 1 N m
+#: moved a 2.2 kW motor's low-torque flux reference by ~3 %).
+FLUX_TORQUE_WIDTH_FRACTION = 1e-3
+
+
+def flux_torque_width(g: ControlGains) -> float:
+    """Width of the smooth ``|T|`` of :func:`flux_reference` for one motor [N m]."""
+    return FLUX_TORQUE_WIDTH_FRACTION * g.torque_limit_Nm / g.motor_count
+
+
 def flux_reference(g: ControlGains, ig: InverseGamma, torque_motor: Any) -> Any:
     """Rotor-flux reference of eq. (6), ``|psi|^2 = 2 RR |T| / (3 p w2)``, clamped [Wb]."""
-    abs_t = ca.sqrt(torque_motor**2 + 1.0)
+    abs_t = ca.sqrt(torque_motor**2 + flux_torque_width(g) ** 2)
     psi2 = 2.0 * ig.RR * abs_t / (3.0 * ig.pole_pairs * g.slip_frequency_rad_s)
     width = 0.01 * g.flux_max_Wb**2
     return ca.sqrt(smooth_between(psi2, g.flux_min_Wb**2, g.flux_max_Wb**2, width))

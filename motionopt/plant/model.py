@@ -19,8 +19,16 @@ verified by simulating the plant.
 
 Two kinds from the same parameters and the same drivetrain and speed-loop expressions:
 
-- ``"full"``: per motor the inverse-Gamma motor in rotor coordinates, the flux
-  observer, flux and current PIs and the inverter (11 states a motor);
+- ``"full"``: the inverse-Gamma motor in rotor coordinates, the flux observer, flux
+  and current PIs and the inverter (11 states). The motors are identical (one motor
+  record, ``motor_count`` of it), turn with the one shaft, and their drives get the
+  same torque reference (the total split evenly) and start from the same rest state;
+  so their electrical states are equal at every instant, and the model integrates one
+  motor's and counts its torque, power, losses and stored energy ``motor_count``
+  times. That is exact, not an approximation: the case study's two motors were the
+  same 11-state trajectory integrated twice (32 states instead of 21, ~20 % of the
+  simulator's time; tested against one motor of half the impedance,
+  ``tests/plant/test_model.py``). Motors that differ would need their own states;
 - ``"reduced"``: the motors as one torque source behind the closed current loop, a
   first-order lag ``1/alpha_c`` from the torque reference to the torque, flux at its
   reference (electrical outputs from the steady-state equations).
@@ -49,6 +57,7 @@ from motionopt.plant.control import (
     current_controller,
     current_references,
     flux_reference,
+    flux_torque_width,
     observer_derivatives,
     speed_controller,
     voltage_limit,
@@ -102,6 +111,8 @@ _MOTOR_STATE_NAMES: tuple[str, ...] = (
     "zi_d", "zi_q",  # current-PI integrators, observed-flux frame [A s]
     "z_flux",  # flux-PI integrator [Wb s]
 )  # fmt: skip
+#: The full model's electrical states: one motor's, for all of them (module docstring).
+_FULL_MOTOR_NAMES: tuple[str, ...] = tuple(f"{n}_1" for n in _MOTOR_STATE_NAMES)
 
 
 @dataclass(frozen=True)
@@ -239,7 +250,7 @@ def build_model(plant: PlantParams, kind: str = "full",
     g = control_gains(plant)
     ig = inverse_gamma_from_t(plant.motor)
     names = MECH_STATE_NAMES + DRIVE_STATE_NAMES + (
-        _full_motor_names(plant.motor_count) if kind == "full" else ("torque_em",)
+        _FULL_MOTOR_NAMES if kind == "full" else ("torque_em",)
     )
     x = ca.SX.sym("x", len(names))
     ref = ca.SX.sym("ref", 3)
@@ -273,8 +284,6 @@ def build_model(plant: PlantParams, kind: str = "full",
     )
 
 
-def _full_motor_names(count: int) -> tuple[str, ...]:
-    return tuple(f"{n}_{k}" for k in range(1, count + 1) for n in _MOTOR_STATE_NAMES)
 
 
 def _mech_state(x: Any) -> MechState:
@@ -375,78 +384,65 @@ def _assemble_full(
     torque_motor = torque_ref / count
     psi_ref = flux_reference(g, ig, torque_motor)
     wr = ig.pole_pairs * x[0]
-    nm = len(_MOTOR_STATE_NAMES)
-    motor_rates: list[Any] = []
-    per_motor: list[dict[str, Any]] = []
-    for k in range(count):
-        s = x[_BASE + k * nm : _BASE + (k + 1) * nm]
-        i, psi, psi_hat, i_f = (s[0], s[1]), (s[2], s[3]), (s[4], s[5]), (s[6], s[7])
-        z_i, z_flux = (s[8], s[9]), s[10]
-        psi_hat_abs = cv.smooth_abs(psi_hat, ca)
-        unit = cv.scale(1.0 / psi_hat_abs, psi_hat)
-        i_dq = cv.to_frame(i, unit)
-        id_ref, iq_ref, dz_flux = current_references(
-            g, ig, psi_ref, psi_hat_abs, z_flux, torque_motor
-        )
-        u_cmd = current_controller(g, ig, (id_ref, iq_ref), i_dq, z_i, psi_hat_abs, wr)
-        u_dq, v_ratio = voltage_limit(g, u_cmd)
-        err = cv.sub((id_ref, iq_ref), i_dq)
-        cut = cv.sub(u_dq, u_cmd)
-        width = 0.01 * g.voltage_limit_V
-        excess = (windup_excess(cut[0], width), windup_excess(cut[1], width))
-        dz_i = cv.add(err, cv.scale(1.0 / g.current_kp, excess))
-        u = cv.from_frame(u_dq, unit)
-        di, dpsi = motor_derivatives(ig, u, i, psi, wr)
-        dpsi_hat, di_f = observer_derivatives(g, ig, u, i, i_f, psi_hat, wr)
-        motor_rates += [*di, *dpsi, *dpsi_hat, *di_f, *dz_i, dz_flux]
-        per_motor.append(
-            {
-                "torque": electromagnetic_torque(ig, i, psi),
-                "current": ca.sqrt(cv.abs2(i)),
-                "voltage": ca.sqrt(cv.abs2(u)),
-                "flux": ca.sqrt(cv.abs2(psi)),
-                "flux_observed": ca.sqrt(cv.abs2(psi_hat)),
-                "observer_error": ca.sqrt(cv.abs2(cv.sub(psi, psi_hat))),
-                "power": electrical_power(u, i),
-                "copper": copper_loss(ig, i, psi),
-                "magnetic": magnetic_energy(ig, i, psi),
-                "v_ratio": v_ratio,
-                "i_ratio": ca.sqrt(id_ref**2 + iq_ref**2) / g.current_limit_A,
-            }
-        )
-    torque_em = sum(m["torque"] for m in per_motor)
+    # One motor's electrical states stand for all (module docstring: identical motors).
+    s = x[_BASE : _BASE + len(_MOTOR_STATE_NAMES)]
+    i, psi, psi_hat, i_f = (s[0], s[1]), (s[2], s[3]), (s[4], s[5]), (s[6], s[7])
+    z_i, z_flux = (s[8], s[9]), s[10]
+    psi_hat_abs = cv.smooth_abs(psi_hat, ca)
+    unit = cv.scale(1.0 / psi_hat_abs, psi_hat)
+    i_dq = cv.to_frame(i, unit)
+    id_ref, iq_ref, dz_flux = current_references(
+        g, ig, psi_ref, psi_hat_abs, z_flux, torque_motor
+    )
+    u_cmd = current_controller(g, ig, (id_ref, iq_ref), i_dq, z_i, psi_hat_abs, wr)
+    u_dq, v_ratio = voltage_limit(g, u_cmd)
+    err = cv.sub((id_ref, iq_ref), i_dq)
+    cut = cv.sub(u_dq, u_cmd)
+    width = 0.01 * g.voltage_limit_V
+    excess = (windup_excess(cut[0], width), windup_excess(cut[1], width))
+    dz_i = cv.add(err, cv.scale(1.0 / g.current_kp, excess))
+    u = cv.from_frame(u_dq, unit)
+    di, dpsi = motor_derivatives(ig, u, i, psi, wr)
+    dpsi_hat, di_f = observer_derivatives(g, ig, u, i, i_f, psi_hat, wr)
+    motor_rates = [*di, *dpsi, *dpsi_hat, *di_f, *dz_i, dz_flux]
+    motor = {
+        "torque": electromagnetic_torque(ig, i, psi),
+        "current": ca.sqrt(cv.abs2(i)),
+        "voltage": ca.sqrt(cv.abs2(u)),
+        "flux": ca.sqrt(cv.abs2(psi)),
+        "flux_observed": ca.sqrt(cv.abs2(psi_hat)),
+        "observer_error": ca.sqrt(cv.abs2(cv.sub(psi, psi_hat))),
+        "power": electrical_power(u, i),
+        "copper": copper_loss(ig, i, psi),
+        "magnetic": magnetic_energy(ig, i, psi),
+        "v_ratio": v_ratio,
+        "i_ratio": ca.sqrt(id_ref**2 + iq_ref**2) / g.current_limit_A,
+    }
+    torque_em = count * motor["torque"]
     mech = mechanics(plant, _mech_state(x), torque_em, brake, smoothing)
     xdot = ca.vertcat(*_drive_rates(mech, dz_speed, d_encoder), *motor_rates)
 
     out = _common_outputs(plant, x, ref, mech, torque_ref, demand_ratio)
     out["drive_torque_enable"] = drive
     out["torque_em_Nm"] = torque_em
-    for k, m in enumerate(per_motor, start=1):
-        out[f"torque_em_{k}_Nm"] = m["torque"]
-    out["current_A"] = per_motor[0]["current"]
-    out["voltage_V"] = per_motor[0]["voltage"]
-    out["flux_Wb"] = per_motor[0]["flux"]
-    out["flux_observed_Wb"] = per_motor[0]["flux_observed"]
+    for k in range(1, count + 1):
+        out[f"torque_em_{k}_Nm"] = motor["torque"]
+    out["current_A"] = motor["current"]
+    out["voltage_V"] = motor["voltage"]
+    out["flux_Wb"] = motor["flux"]
+    out["flux_observed_Wb"] = motor["flux_observed"]
     out["flux_ref_Wb"] = psi_ref
-    for k, m in enumerate(per_motor, start=1):
-        out[f"current_{k}_A"] = m["current"]
-        out[f"voltage_{k}_V"] = m["voltage"]
-    out["observer_error_Wb"] = _max_of([m["observer_error"] for m in per_motor])
-    out["voltage_limit_ratio"] = _max_of([m["v_ratio"] for m in per_motor])
-    out["current_limit_ratio"] = _max_of([m["i_ratio"] for m in per_motor])
-    out["power_electrical_W"] = sum(m["power"] for m in per_motor)
-    out.update(_loss_outputs(mech, sum(m["copper"] for m in per_motor)))
-    out["energy_stored_J"] = mech.quantities["energy_mechanical_J"] + sum(
-        m["magnetic"] for m in per_motor
-    )
+    for k in range(1, count + 1):
+        out[f"current_{k}_A"] = motor["current"]
+        out[f"voltage_{k}_V"] = motor["voltage"]
+    out["observer_error_Wb"] = motor["observer_error"]
+    out["voltage_limit_ratio"] = motor["v_ratio"]
+    out["current_limit_ratio"] = motor["i_ratio"]
+    out["power_electrical_W"] = count * motor["power"]
+    out.update(_loss_outputs(mech, count * motor["copper"]))
+    out["energy_stored_J"] = (mech.quantities["energy_mechanical_J"]
+                              + count * motor["magnetic"])
     return xdot, out
-
-
-def _max_of(values: list[Any]) -> Any:
-    result = values[0]
-    for v in values[1:]:
-        result = ca.fmax(result, v)
-    return result
 
 
 def _assemble_reduced(
@@ -522,22 +518,18 @@ def _initial_guess(
     if model.kind == "reduced":
         x[_BASE] = t_drive
         return x, np.zeros(0)
-    slips = np.zeros(plant.motor_count)
     torque_motor = t_drive / plant.motor_count
-    psi2 = 2.0 * ig.RR * math.sqrt(torque_motor**2 + 1.0) / (
+    psi2 = 2.0 * ig.RR * math.sqrt(torque_motor**2 + flux_torque_width(g) ** 2) / (
         3.0 * ig.pole_pairs * g.slip_frequency_rad_s)
     psi = float(np.sqrt(np.clip(psi2, g.flux_min_Wb**2, g.flux_max_Wb**2)))
     i_d, i_q = psi / ig.LM, torque_motor / (1.5 * ig.pole_pairs * psi)
     w2 = ig.RR * i_q / psi
-    nm = len(_MOTOR_STATE_NAMES)
-    for k in range(plant.motor_count):
-        b = _BASE + k * nm
-        x[b : b + 6] = [i_d, i_q, psi, 0.0, psi, 0.0]
-        # Filter lag of a vector turning at w2: i_f = i (1 - j w2 tau_f) to first order.
-        tau = g.filter_time_s
-        x[b + 6 : b + 8] = [i_d + w2 * tau * i_q, i_q - w2 * tau * i_d]
-        slips[k] = w2
-    return x, slips
+    b = _BASE
+    x[b : b + 6] = [i_d, i_q, psi, 0.0, psi, 0.0]
+    # Filter lag of a vector turning at w2: i_f = i (1 - j w2 tau_f) to first order.
+    tau = g.filter_time_s
+    x[b + 6 : b + 8] = [i_d + w2 * tau * i_q, i_q - w2 * tau * i_d]
+    return x, np.array([w2])
 
 
 def _solve_initial_state(
@@ -556,7 +548,7 @@ def _solve_initial_state(
         on = x0
         x0, slip0 = _initial_guess(model, position_m, drive)
         x0[MECH_STATE_NAMES.index("z_speed")] = on[MECH_STATE_NAMES.index("z_speed")]
-    count = model.plant.motor_count if model.kind == "full" else 0
+    count = 1 if model.kind == "full" else 0  # one motor's electrical states
     x = ca.SX.sym("x", model.nx)
     w2 = ca.SX.sym("w2", count)
     ref = ca.DM([position_m, 0.0, 0.0])

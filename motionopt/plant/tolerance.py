@@ -86,7 +86,7 @@ def _scale_table(model: PlantModel) -> dict[str, float]:
 
 
 def _base_name(state: str) -> str:
-    """``i_a_1`` -> ``i``, ``z_flux_2`` -> ``z_flux``, ``omega_m`` -> ``omega_m``."""
+    """``i_a_1`` -> ``i``, ``z_flux_1`` -> ``z_flux``, ``omega_m`` -> ``omega_m``."""
     for prefix in ("psihat_", "psi_", "if_", "i_", "zi_", "z_flux_"):
         if state.startswith(prefix):
             return prefix[:-1]

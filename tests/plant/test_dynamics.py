@@ -15,9 +15,8 @@ def test_observer_converges_from_a_wrong_flux_at_rate_sigma(problem):
     # Start with the observed flux 30 % low; the error must decay as exp(-sigma t).
     m = build_model(problem.plant, "full")
     x0 = m.initial_state(12.0)
-    for k in range(1, problem.plant.motor_count + 1):
-        for c in "ab":
-            x0[m.state_index(f"psihat_{c}_{k}")] *= 0.7
+    for c in "ab":  # the motors' (identical) observer, as one motor's states
+        x0[m.state_index(f"psihat_{c}_1")] *= 0.7
     res = simulate(problem, DutyCycle(12.0, [Dwell(1.5)]), model="full", initial_state=x0)
     assert res.success, res.status
     err, t = res.signals["observer_error_Wb"], res.t

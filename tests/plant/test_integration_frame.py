@@ -46,7 +46,7 @@ def full(problem):
 
 def test_model_is_rotation_equivariant(full):
     pairs = space_vector_pairs(full)
-    assert len(pairs) == 4 * full.plant.motor_count
+    assert len(pairs) == 4  # one motor's current, flux, observed flux, filtered current
     assert full.state_names[pairs[0][0]] == "psihat_a_1"
     rng = np.random.default_rng(3)
     x = full.initial_state(5.0) * (1.0 + 0.2 * rng.standard_normal(full.nx))
@@ -100,18 +100,19 @@ def test_closed_loop_at_rest_is_stable_and_well_damped(full, brake):
     x0 = full.initial_state(0.0)
     poles = flux_frame_poles(full, x0, [0.0, 0.0, 0.0], brake)
     # Neutral modes: the payload position and the encoder's (every position is a rest
-    # state), the first observed flux's angle (fixed by the frame) and the second
-    # drive's vector angle (each drive works in its own flux frame); with the brake
-    # engaged also the split of the load between the drive and the stuck brake (the
-    # speed integrator and the brake's contact torque both integrate the shaft speed).
+    # state) and the observed flux's angle (fixed by the frame); with the brake engaged
+    # also the split of the load between the drive and the stuck brake (the speed
+    # integrator and the brake's contact torque both integrate the shaft speed).
     neutral = np.abs(poles) < 1e-6
-    assert np.count_nonzero(neutral) <= 4 + int(brake)
+    assert np.count_nonzero(neutral) <= 3 + int(brake)
     active = poles[~neutral]
     assert np.all(active.real < 0.0)
     # No lightly damped fast pair in the electrical loops (observer, derivative filter,
-    # current PI): every mode faster than 300 rad/s has a damping ratio >= 0.4.
+    # current PI): every mode faster than 300 rad/s has a damping ratio >= 0.4. (One
+    # motor's electrical states stand for the identical motors: the current loops' four
+    # and the derivative filter's two.)
     fast = active[np.abs(active) > 300.0]
-    assert fast.size >= 8
+    assert fast.size >= 6
     assert np.all(-fast.real / np.abs(fast) >= 0.4)
     # The flux loop: poles at -alpha (the flux-PI zero) and -flux bandwidth.
     ig_alpha = full.gains.flux_ki / full.gains.flux_kp
@@ -137,7 +138,7 @@ def test_closed_loop_while_hoisting_has_only_the_mechanical_modes_lightly_damped
     active = poles[np.abs(poles) > 1e-6]
     assert np.all(active.real < 0.0)
     fast = active[np.abs(active) > 300.0]
-    assert fast.size >= 8
+    assert fast.size >= 6
     assert np.all(-fast.real / np.abs(fast) >= 0.4)
     # The one lightly damped pair is the coupling's torsional mode (motors + brake disc
     # against gearbox input + drum), at the two-inertia frequency of its stiffness; its

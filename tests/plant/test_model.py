@@ -72,3 +72,50 @@ def test_full_rest_state_rotates_at_slip_frequency(problem):
     assert xdot[m.state_index("psi_b_1")] == pytest.approx(w2 * pa, rel=1e-6)
     assert xdot[m.state_index("i_a_1")] == pytest.approx(-w2 * ib, rel=1e-6)
     assert xdot[m.state_index("i_b_1")] == pytest.approx(w2 * ia, rel=1e-6)
+
+
+def test_two_motors_are_one_motor_of_half_the_impedance(machine):
+    """Two identical motors on one shaft, each on its drive with half the torque
+    reference, run as one motor of twice the size: the same voltage, every resistance
+    and inductance halved, twice the inertia, friction, power and current limit. The
+    full model integrates one motor's electrical states for identical motors and counts
+    them twice (:mod:`motionopt.plant.model`); the double motor integrates its own."""
+    from motionopt.plant.simulate import simulate
+    from motionopt.profiles.duty import DutyCycle, Dwell, Move
+
+    problem, variant = machine
+    m = problem.plant.motor
+    pair = variant({"plant.motor_count": 2})
+    double = variant({
+        "plant.motor_count": 1,
+        "plant.motor.stator_resistance_ohm": m.stator_resistance_ohm / 2,
+        "plant.motor.rotor_resistance_ohm": m.rotor_resistance_ohm / 2,
+        "plant.motor.magnetizing_inductance_H": m.magnetizing_inductance_H / 2,
+        "plant.motor.stator_inductance_H": m.stator_inductance_H / 2,
+        "plant.motor.rotor_inductance_H": m.rotor_inductance_H / 2,
+        "plant.motor.rotor_inertia_kgm2": 2 * m.rotor_inertia_kgm2,
+        "plant.motor.rated_power_W": 2 * m.rated_power_W,
+        "plant.motor.coulomb_friction_Nm": 2 * m.coulomb_friction_Nm,
+        "plant.motor.viscous_friction_Nms_per_rad": 2 * m.viscous_friction_Nms_per_rad,
+        "plant.drive.current_limit_A": 2 * problem.plant.drive.current_limit_A,
+    })
+    x0 = problem.duty_cycle.start_position_m
+    stroke = problem.duty_cycle.moves[0]
+    cycle = DutyCycle(x0, [Dwell(0.5), Move("modified_trapezoidal", stroke.displacement_m,
+                                            stroke.duration_s), Dwell(1.0)])
+    a, b = (simulate(q, cycle, model="full") for q in (pair, double))
+    assert a.success and b.success, (a.status, b.status)
+    rated = pair.plant.rated_torque_Nm
+    assert double.plant.rated_torque_Nm == pytest.approx(rated, rel=1e-9)
+    sa, sb = a.signals, b.signals
+    for name in ("torque_gearbox_input_Nm", "torque_em_Nm"):
+        assert np.max(np.abs(sa[name] - sb[name])) < 2e-3 * rated, name
+    np.testing.assert_allclose(sa["torque_em_1_Nm"] + sa["torque_em_2_Nm"], sa["torque_em_Nm"])
+    # Each of the pair carries half the double motor's current at the same voltage; the
+    # pair draws the double motor's power.
+    i_scale = double.plant.drive.current_limit_A
+    assert np.max(np.abs(2 * sa["current_A"] - sb["current_A"])) < 2e-3 * i_scale
+    v_scale = np.max(sb["voltage_V"])
+    assert np.max(np.abs(sa["voltage_V"] - sb["voltage_V"])) < 2e-3 * v_scale
+    p_scale = np.max(np.abs(sb["power_electrical_W"]))
+    assert np.max(np.abs(sa["power_electrical_W"] - sb["power_electrical_W"])) < 2e-3 * p_scale

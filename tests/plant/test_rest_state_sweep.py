@@ -42,12 +42,12 @@ def rest_residual(model, x: np.ndarray, drive: float) -> np.ndarray:
     xdot = np.asarray(model.ode_drive(x, [POSITION_M, 0.0, 0.0], 1.0, drive)).ravel()
     res = xdot.copy()
     if model.kind == "full":
-        for k in range(1, model.plant.motor_count + 1):
-            w2 = xdot[model.state_index(f"psi_b_{k}")] / x[model.state_index(f"psi_a_{k}")]
-            for name in ("i", "psi", "psihat", "if"):
-                a, b = model.state_index(f"{name}_a_{k}"), model.state_index(f"{name}_b_{k}")
-                res[a] = xdot[a] + w2 * x[b]
-                res[b] = xdot[b] - w2 * x[a]
+        # One motor's electrical states stand for the identical motors.
+        w2 = xdot[model.state_index("psi_b_1")] / x[model.state_index("psi_a_1")]
+        for name in ("i", "psi", "psihat", "if"):
+            a, b = model.state_index(f"{name}_a_1"), model.state_index(f"{name}_b_1")
+            res[a] = xdot[a] + w2 * x[b]
+            res[b] = xdot[b] - w2 * x[a]
     for name in ("x", "x_encoder", "z_speed"):
         res[model.state_index(name)] = 0.0
     return res / state_scales(model)

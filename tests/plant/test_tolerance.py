@@ -33,7 +33,7 @@ def test_scales_are_the_physical_sizes(problem, kind):
     assert s["brake_spring"] == problem.plant.rated_torque_Nm
     if kind == "full":
         assert s["i_a_1"] == problem.plant.drive.current_limit_A
-        assert s["psihat_b_2"] == problem.plant.control.rated_flux_Wb
+        assert s["psihat_b_1"] == problem.plant.control.rated_flux_Wb
 
 
 def test_error_scales_bound_what_drives_a_spring(machine):

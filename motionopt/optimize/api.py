@@ -335,21 +335,39 @@ def optimize_move(
     refs = reference_scales(problem, case)
     if method == "collocation":
         return _collocation(problem, case, spec, start, retry_from, move_index)
-    if start is None:
-        # A smooth, slower start: inside the residual-vibration limits for the case study.
-        start = FamilyParams(1.3 * case.reference_duration_s, 0.15, 0.15, 1.0, 0.0)
-    bb = blackbox_optimize(problem, case, spec, refs, start, model=sim_model,
-                           max_evaluations=max_evaluations)
+    # A smooth start slower than the reference move; where a time bound is requested
+    # below it and no design is found from there, again from a start at the bound
+    # (COBYLA started above the bound has to shorten the move and meet the end-of-move
+    # limits at once: min damage at T <= 5.88 s on the case study without the
+    # feedforward ended with no feasible design where the start at the bound found one).
+    t_start = 1.3 * case.reference_duration_s
+    starts = [start] if start is not None else [FamilyParams(t_start, 0.15, 0.15, 1.0, 0.0)]
+    if start is None and spec.max_time_s is not None and spec.max_time_s < t_start:
+        starts.append(FamilyParams(spec.max_time_s, 0.15, 0.15, 1.0, 0.0))
+    spent_evaluations, spent_s = 0, 0.0
+    for k, first in enumerate(starts):
+        t0 = time.perf_counter()
+        try:
+            bb = blackbox_optimize(problem, case, spec, refs, first, model=sim_model,
+                                   max_evaluations=max_evaluations)
+            break
+        except SolverError as exc:
+            if k == len(starts) - 1:
+                raise
+            spent_evaluations += int(getattr(exc, "evaluations", 0))
+            spent_s += time.perf_counter() - t0
+    status = bb.status if k == 0 else (f"{bb.status} (from a start at the time bound; none "
+                                       f"from the default start)")
     # On the full model the search's best evaluation is the verification already.
     ver = bb.evaluation if sim_model == "full" else evaluate_design(problem, case, bb.params,
                                                                      "full")
     unmet = _unmet(spec, ver)
     return OptimumResult(
-        success=bb.success, status=bb.status,
+        success=bb.success, status=status,
         verified=_verified(spec, ver),
         params=bb.params, verification=ver, method=method, model=sim_model,
-        spec_text=spec.describe(), evaluations=bb.evaluations, wall_time_s=bb.wall_time_s,
-        unmet_bounds=unmet)
+        spec_text=spec.describe(), evaluations=bb.evaluations + spent_evaluations,
+        wall_time_s=bb.wall_time_s + spent_s, unmet_bounds=unmet)
 
 
 def _check_kinematics(problem: Any, case: MoveCase, spec: ObjectiveSpec) -> None:

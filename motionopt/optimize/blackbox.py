@@ -242,10 +242,12 @@ def cobyla_search(
             names = (*ev.violations, *spec.unmet_bounds(
                 ev.move_duration_s, ev.jerk_energy_normalized, ev.damage_miner))
             which = ", ".join(names) if names else "no single limit"
-        raise SolverError(
+        err = SolverError(
             f"{spec.describe()}: infeasible: no evaluated {what} meets every limit "
             f"(COBYLA: {res.message}); closest {what} violates: {which}"
         )
+        err.evaluations = len(cache)  # what the search spent (a caller that retries adds it)
+        raise err
     return BlackBoxResult(
         # A feasible design was found; COBYLA's message says whether it converged or the
         # budget ran out.

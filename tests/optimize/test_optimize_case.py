@@ -360,3 +360,34 @@ def test_the_back_off_clause_names_its_source():
         "; verification moved the limits (current_A 1.2 %, max_damage 25.0 %)"
     assert api.backoff_text(1, {}, {}, True) == "; verified without back-off"
     assert api.backoff_text(1, {}, {}, False) == ""
+
+
+def test_the_black_box_retries_from_the_time_bound_when_its_start_finds_nothing(
+        problem, case, monkeypatch):
+    """The family search starts above the reference duration; under a tighter time bound
+    a search that finds no feasible design is run again from a start at the bound, and
+    its cost (simulations, wall time) includes the failed attempt's. Unbounded, or when
+    the first search succeeds, there is one search."""
+    from motionopt.optimize import blackbox
+
+    real, calls = blackbox.blackbox_optimize, []
+
+    def first_fails(problem, case, spec, refs, start, **kw):
+        calls.append(start.duration_s)
+        if len(calls) == 1:
+            err = SolverError("infeasible: no evaluated design meets every limit")
+            err.evaluations = 7
+            raise err
+        return real(problem, case, spec, refs, start, **kw)
+
+    monkeypatch.setattr(blackbox, "blackbox_optimize", first_fails)
+    bound = 1.1 * case.reference_duration_s
+    res = optimize_move(problem, objective="jerk", max_time_s=bound, method="blackbox",
+                        model="reduced", max_evaluations=12)
+    assert calls[0] > bound and calls[1] == pytest.approx(bound)
+    assert res.success and res.evaluations > 7 and "start at the time bound" in res.status
+    calls.clear()
+    with pytest.raises(SolverError):  # unbounded: nothing to retry from
+        optimize_move(problem, objective="jerk", method="blackbox", model="reduced",
+                      max_evaluations=12)
+    assert len(calls) == 1

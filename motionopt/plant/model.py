@@ -284,8 +284,6 @@ def build_model(plant: PlantParams, kind: str = "full",
     )
 
 
-
-
 def _mech_state(x: Any) -> MechState:
     return MechState(omega_m=x[0], twist=x[1], omega_g=x[2], wire_e=x[3], x=x[4], v=x[5],
                      brake_spring=x[len(MECH_STATE_NAMES)])

@@ -136,8 +136,8 @@ def single_threaded_blas() -> int | None:
     alternating runs, the same IPOPT iterations): alone, the same wall time (15-18 s)
     and 15 % less CPU time (it equals the wall time; OpenBLAS's default two threads took
     19-22 s of CPU); two fronts at once in two processes on the two cores, 21-23 s for
-    the pair instead of 25-27 s. The simulator's LU (cvodes, 33 states) runs on one
-    thread either way.
+    the pair instead of 25-27 s. The simulator's LU (cvodes, a few tens of states) runs
+    on one thread either way.
 
     Returns
     -------

@@ -546,9 +546,9 @@ def _solve_initial_state(
         on = x0
         x0, slip0 = _initial_guess(model, position_m, drive)
         x0[MECH_STATE_NAMES.index("z_speed")] = on[MECH_STATE_NAMES.index("z_speed")]
-    count = 1 if model.kind == "full" else 0  # one motor's electrical states
+    full = model.kind == "full"
     x = ca.SX.sym("x", model.nx)
-    w2 = ca.SX.sym("w2", count)
+    w2 = ca.SX.sym("w2", 1 if full else 0)  # the slip of the motors (one motor's states)
     ref = ca.DM([position_m, 0.0, 0.0])
     res = model.ode_drive(x, ref, 1.0, drive)
     res_list = [res[i] for i in range(model.nx)]
@@ -558,15 +558,12 @@ def _solve_initial_state(
     res_list[ie] = x[ie] - position_m
     res_list[iz] = x[ib] if drive == 1.0 else x[iz] - x0[iz]
     eqs = [ca.vertcat(*res_list)]
-    if count:
-        nm = len(_MOTOR_STATE_NAMES)
-        for k in range(count):
-            b = _BASE + k * nm
-            for j in range(0, 8, 2):  # i, psi, psi_hat, i_f turn at w2: d/dt v = j w2 v
-                res_list[b + j] = res[b + j] + w2[k] * x[b + j + 1]
-                res_list[b + j + 1] = res[b + j + 1] - w2[k] * x[b + j]
-        eqs = [ca.vertcat(*res_list), ca.vertcat(*[x[_BASE + k * nm + 3]
-                                                    for k in range(count)])]
+    if full:
+        b = _BASE
+        for j in range(0, 8, 2):  # i, psi, psi_hat, i_f turn at w2: d/dt v = j w2 v
+            res_list[b + j] = res[b + j] + w2[0] * x[b + j + 1]
+            res_list[b + j + 1] = res[b + j + 1] - w2[0] * x[b + j]
+        eqs = [ca.vertcat(*res_list), x[b + 3]]  # psi_b = 0: the rotor flux on the a axis
     unknown = ca.vertcat(x, w2)
     w_guess = np.concatenate([x0, slip0])
     # Columns scaled by the guess, rows equilibrated by the Jacobian there: a residual

@@ -20,6 +20,7 @@ included), so that none is left holding the caller's terminal.
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import json
 import multiprocessing
@@ -323,12 +324,18 @@ def _connect_dask(address: str) -> Any:
     try:
         return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
     except (OSError, TimeoutError) as exc:
-        raise ParameterError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
+        error = ParameterError(f"cannot reach the Dask scheduler at {address!r}: {exc}")
     except (ValueError, TypeError) as exc:  # not an address at all ("not a url")
-        raise ParameterError(
+        error = ParameterError(
             f"--scheduler {address!r}: expected a Dask scheduler address such as "
             f"tcp://127.0.0.1:8786 ({exc})"
-        ) from None
+        )
+    # A Client whose construction failed is left in a reference cycle. Collected later,
+    # inside another Client's start, its __del__ waits for the loop-runner lock that the
+    # start holds: the process hangs (seen in the test suite, the second of two failed
+    # connections). It is finalised here, where no lock is held.
+    gc.collect()
+    raise error from None
 
 
 def _run_dask(tasks: list[PointTask], client: Any) -> Iterator[dict[str, Any]]:

@@ -169,3 +169,28 @@ def test_a_sweep_that_cannot_start_leaves_no_files(tmp_path, capsys, monkeypatch
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
     assert not out.exists()  # no header-only points.csv, no sweep.json saying "running"
+
+
+def test_a_failed_dask_connection_leaves_no_client_to_be_collected_later(monkeypatch):
+    """A Client whose construction failed is finalised at once: left to a later garbage
+    collection, one that ran inside the next Client's start hung the process (its
+    __del__ waited for the loop-runner lock that start held)."""
+    pytest.importorskip("distributed")
+    import gc
+    import socket
+
+    from distributed import Client
+
+    from motionopt.errors import ParameterError
+    from motionopt.sweeps.runner import _connect_dask
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    monkeypatch.setattr("motionopt.sweeps.runner.DASK_CONNECT_TIMEOUT_S", 1.0)
+    gc.collect()
+    before = sum(isinstance(o, Client) for o in gc.get_objects())
+    for address in ("not a url", f"tcp://127.0.0.1:{port}"):
+        with pytest.raises(ParameterError):
+            _connect_dask(address)
+        assert sum(isinstance(o, Client) for o in gc.get_objects()) == before, address

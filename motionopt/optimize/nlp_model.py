@@ -113,7 +113,7 @@ def nlp_smoothing(problem: Any) -> Smoothing:
                 SMOOTHING_TORQUE_FRACTION * o.max_gearbox_torque_Nm)
     given = (o.nlp_friction_speed_rad_s, o.nlp_friction_velocity_m_s, o.nlp_gear_loss_torque_Nm)
     values = [d if g is None else float(g) for g, d in zip(given, defaults, strict=True)]
-    return Smoothing(*values)
+    return Smoothing(*values, gear_stiction=False)
 
 
 @dataclass(frozen=True)

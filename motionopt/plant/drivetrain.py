@@ -89,7 +89,8 @@ BRAKE_RELEASE_TIME_S = 0.05
 
 @dataclass(frozen=True)
 class Smoothing:
-    """Widths of the smooth sign and |.| functions of the friction and gear-loss terms.
+    """Widths of the smooth sign and |.| functions of the friction and gear-loss terms, and
+    whether the gear friction sticks.
 
     The simulator uses :data:`PLANT_SMOOTHING`; an optimiser may pass wider widths to
     its own copy of the model (curvature ~1/width where a move starts and stops costs a
@@ -103,19 +104,27 @@ class Smoothing:
         Velocity scale of the Coulomb guide friction [m/s].
     torque_Nm : float
         Torque scale of the smooth |T_c| of the gear loss [N m].
+    gear_stiction : bool
+        Whether the gear friction holds a stopped gearbox (:func:`gear_loss`'s stick
+        term, on in the simulator). Off in the copies built for gradient-based solvers:
+        the term has a kink where the net torque reaches the capacity, and makes a rest
+        state statically indeterminate; their moves end in a short settle window, not
+        the dwell in which a stopped gearbox would creep.
     """
 
     speed_rad_s: float
     velocity_m_s: float
     torque_Nm: float
+    gear_stiction: bool
 
 
 #: Wider widths for a smooth copy of the model (the widths before issue 11): what
 #: :attr:`motionopt.plant.model.PlantModel.ode` uses for gradient-based solvers.
-SMOOTH_COPY_SMOOTHING = Smoothing(1e-2, 1e-3, 1.0)
+SMOOTH_COPY_SMOOTHING = Smoothing(1e-2, 1e-3, 1.0, gear_stiction=False)
 
 #: The plant's own smoothing (the simulator's).
-PLANT_SMOOTHING = Smoothing(SPEED_EPSILON_RAD_S, VELOCITY_EPSILON_M_S, _TORQUE_EPSILON_NM)
+PLANT_SMOOTHING = Smoothing(SPEED_EPSILON_RAD_S, VELOCITY_EPSILON_M_S, _TORQUE_EPSILON_NM,
+                            gear_stiction=True)
 
 
 @dataclass(frozen=True)
@@ -267,15 +276,47 @@ def gear_loss_capacity(plant: PlantParams, t_c: Any, omega_g: Any,
     return (1.0 - eta) * factor * abs_tc
 
 
-def gear_loss(plant: PlantParams, t_c: Any, omega_g: Any,
+def gear_loss(plant: PlantParams, t_c: Any, omega_g: Any, t_load: Any,
               smoothing: Smoothing = PLANT_SMOOTHING) -> Any:
-    """Gear loss torque at the gearbox input [N m], smooth-sign (regularised Coulomb) form.
+    """Gear loss torque at the gearbox input [N m]: regularised Coulomb friction that sticks.
 
-    :func:`gear_loss_capacity` times ``tanh(wg / w_eps)``: it always opposes the gearbox
-    speed, so its power ``loss * wg`` is >= 0 whatever the direction.
+    Slipping (``|wg| >> w_eps``) it is :func:`gear_loss_capacity` ``C`` times
+    ``s = tanh(wg / w_eps)``: it opposes the gearbox speed. A regularised Coulomb
+    friction alone is a damper ``C / w_eps`` at standstill, through which a stopped,
+    loaded gearbox creeps: the torque its static friction should hold relaxes with the
+    time constant ``C / (w_eps k)`` (``k`` the stiffness behind it), and a result then
+    depends on the width wherever a dwell of that length follows (the small test hoist:
+    2.6 s, its damage moved by 6-9 % for half or double the width).
+
+    With ``smoothing.gear_stiction`` a stick term removes the creep, after Karnopp
+    (J. Dyn. Sys., Meas., Control 107, 1985): near standstill the friction balances the
+    net torque on the gear side, ``u = T_c - T_load``, up to its capacity, so a stuck
+    gearbox does not accelerate. With ``q = (1 - s^2) clip(u / C, -1, 1)`` the loss is
+    ``C (s + q) / (1 + s q)``, the tanh addition formula ``C tanh(atanh s + atanh q)``:
+    it is ``u`` at ``wg = 0`` (``|u| <= C``), tends to ``C sign(wg)`` as the gearbox
+    slips, and never exceeds ``C`` (a gearbox breaks away once ``|u| > C``). The stuck
+    gearbox's speed decays through the damper in ``J_gear w_eps / C`` (milliseconds).
+    Near standstill its power ``loss * wg`` may be slightly negative (the stick term
+    balancing a load against the creep); the energy balance counts it as it is.
+
+    Parameters
+    ----------
+    plant : PlantParams
+    t_c : scalar
+        Gearbox input (coupling) torque [N m].
+    omega_g : scalar
+        Gearbox input speed [rad/s].
+    t_load : scalar
+        The drum's torque at the gearbox input [N m] (wire tension and drum friction).
+    smoothing : Smoothing
+        Widths, and whether the stick term is on.
     """
     sign_w = ca.tanh(omega_g / smoothing.speed_rad_s)
-    return gear_loss_capacity(plant, t_c, omega_g, smoothing) * sign_w
+    cap = gear_loss_capacity(plant, t_c, omega_g, smoothing)
+    if not smoothing.gear_stiction:
+        return cap * sign_w
+    q = ca.fmin(ca.fmax((t_c - t_load) / cap, -1.0), 1.0) * (1.0 - sign_w * sign_w)
+    return cap * (sign_w + q) / (1.0 + sign_w * q)
 
 
 def guide_friction(plant: PlantParams, v: Any, smoothing: Smoothing = PLANT_SMOOTHING) -> Any:
@@ -321,9 +362,9 @@ def mechanics(plant: PlantParams, s: MechState, torque_em: Any, brake: Any,
     t_c = coupling_torque(plant, s.twist, s.omega_m, s.omega_g)
     t_brake, d_spring = brake_torque(plant, s.omega_m, brake, s.brake_spring, smoothing)
     t_fric = motor_friction(plant, s.omega_m, smoothing)
-    t_loss = gear_loss(plant, t_c, s.omega_g, smoothing)
     drum_visc = plant.drum.viscous_friction_Nms_per_rad * s.omega_g / n
     t_drum = (tension * r + drum_visc) / n
+    t_loss = gear_loss(plant, t_c, s.omega_g, t_drum, smoothing)
     f_guide = guide_friction(plant, s.v, smoothing)
 
     d_omega_m = (torque_em - t_c - t_fric - t_brake) / j_shaft

@@ -185,6 +185,8 @@ class PlantModel:
         anti-windup's cut, which the smooth torque clamp makes non-zero (negligible far
         below the current limit, so this is a quasi-static state: near the limit the
         integrator slowly hands part of the load to the stuck brake, the payload still).
+        The stuck gear friction is indeterminate in the same way; it is pinned to carry
+        nothing (the gearbox input torque balances the drum's).
 
         The guess is the hand-solved static load (wire elongation ``T/k``, coupling twist,
         flux of eq. 6, currents from the torque); Newton runs on rows equilibrated by the
@@ -535,11 +537,13 @@ def _solve_initial_state(
 ) -> np.ndarray:
     """Newton on the rest conditions (see :meth:`PlantModel.initial_state`).
 
-    At standstill three rows are degenerate and are replaced by pins: the position's
+    At standstill four rows are degenerate and are replaced by pins: the position's
     (``dx/dt = v`` repeats what the wire's row implies) by ``x = position``, the
-    encoder's by ``x_encoder = position``, and the speed integrator's (its anti-windup
+    encoder's by ``x_encoder = position``, the speed integrator's (its anti-windup
     cut) by ``brake_spring = 0`` with the drive on or, with ``drive < 1``, by the speed
-    integrator at the drive-on value of ``guess`` (the torque memory).
+    integrator at the drive-on value of ``guess`` (the torque memory), and the gearbox
+    speed's (a stuck gear friction balances any torque below its capacity) by a gear
+    friction that carries nothing.
     """
     x0, slip0 = guess
     if drive < 1.0:
@@ -557,6 +561,13 @@ def _solve_initial_state(
     res_list[ix] = x[ix] - position_m
     res_list[ie] = x[ie] - position_m
     res_list[iz] = x[ib] if drive == 1.0 else x[iz] - x0[iz]
+    # The stuck gear friction balances any net torque up to its capacity: pin it to
+    # carry none, T_c = T_drum (the drum's friction is 0 at rest).
+    y = model.outputs_drive(x, ref, 1.0, drive)
+    pl = model.plant
+    res_list[MECH_STATE_NAMES.index("omega_g")] = (
+        y[model.output_index("torque_gearbox_input_Nm")]
+        - y[model.output_index("wire_tension_N")] * pl.drum.radius_m / pl.gearbox.ratio)
     eqs = [ca.vertcat(*res_list)]
     if full:
         b = _BASE

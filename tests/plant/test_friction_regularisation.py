@@ -7,15 +7,14 @@ widths the results must be those of the friction, not of the widths: halving or
 doubling every width changes the residual vibration at the end of a move (what the
 end-of-move verdict compares with its limit) and the move's fatigue damage by < 1 %.
 
-The second machine's damage is the known exception: a stopped, loaded gearbox creeps
-through the damper, releasing the torque static friction holds with the time constant
-``C / (width k)`` (2.6 s there, 0.65 s in the case study), and its friction band is of
-the size of its load cycles, so the end of the move's last half cycle moves with the
-width (6-9 %). An elastic-contact gear friction removes it and cost 40 % more steps;
-see ``motionopt/plant/drivetrain.py``. That dependence is the regularisation's, not the
-integrator's: with rtol 1e-7 and 1e-8 (atol 0.1 and 0.01 x) the small hoist's damage
-at each width moves by < 0.05 %, while 0.1 x the width moves it by -13 % (measured
-2026-12-24).
+Both machines pass since the gear friction sticks (``Smoothing.gear_stiction``, the
+Karnopp-type stick term of :func:`motionopt.plant.drivetrain.gear_loss`). Without it a
+stopped, loaded gearbox crept through the regularisation's damper, releasing the torque
+static friction holds with the time constant ``C / (width k)`` (2.6 s on the small test
+hoist, 0.65 s in the case study); the small hoist's friction band is of the size of its
+load cycles, so the end of the move's last half cycle moved with the width and its
+damage by 6-9 % (measured 2026-12-24; that dependence was the regularisation's, not the
+integrator's: with rtol 1e-7 and 1e-8 the damage at each width moved by < 0.05 %).
 """
 
 from __future__ import annotations
@@ -100,26 +99,11 @@ def test_results_do_not_depend_on_the_smoothing_width(machine, law):
 
 
 @pytest.mark.parametrize("law", LAW_NAMES)
-def test_damage_does_not_depend_on_the_smoothing_width(problem, law):
+def test_damage_does_not_depend_on_the_smoothing_width(machine, law):
+    problem, _ = machine
     base = run(problem, law, 1.0)
     for factor in FACTORS:
         assert run(problem, law, factor)[2] == pytest.approx(base[2], rel=0.01), factor
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "known limit of the smooth-sign friction (module docstring): the small hoist's "
-        "gearbox creeps through the regularised friction in the dwell after the move, "
-        "and its friction band is of the size of its load cycles: its damage moves by "
-        "6-9 % for half or double the width"
-    ),
-)
-def test_damage_of_the_small_hoist_does_not_depend_on_the_smoothing_width(hoist):
-    base = run(hoist, "modified_trapezoidal", 1.0)
-    for factor in FACTORS:
-        assert run(hoist, "modified_trapezoidal", factor)[2] == pytest.approx(base[2],
-                                                                              rel=0.01)
 
 
 def test_full_model_agrees(problem):

@@ -100,11 +100,13 @@ def test_closed_loop_at_rest_is_stable_and_well_damped(full, brake):
     x0 = full.initial_state(0.0)
     poles = flux_frame_poles(full, x0, [0.0, 0.0, 0.0], brake)
     # Neutral modes: the payload position and the encoder's (every position is a rest
-    # state) and the observed flux's angle (fixed by the frame); with the brake engaged
-    # also the split of the load between the drive and the stuck brake (the speed
-    # integrator and the brake's contact torque both integrate the shaft speed).
+    # state), the observed flux's angle (fixed by the frame) and the stuck gearbox's
+    # (its friction balances any torque below its capacity, so the coupling twist at
+    # rest is free within that band); with the brake engaged also the split of the load
+    # between the drive and the stuck brake (the speed integrator and the brake's
+    # contact torque both integrate the shaft speed).
     neutral = np.abs(poles) < 1e-6
-    assert np.count_nonzero(neutral) <= 3 + int(brake)
+    assert np.count_nonzero(neutral) <= 4 + int(brake)
     active = poles[~neutral]
     assert np.all(active.real < 0.0)
     # No lightly damped fast pair in the electrical loops (observer, derivative filter,

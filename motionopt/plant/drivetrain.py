@@ -68,14 +68,12 @@ __all__ = [
 #: At this width the case study's residual vibration after a move and its damage change
 #: by < 0.3 % when it is halved or doubled (tests/plant/test_friction_regularisation.py;
 #: at the earlier 0.01 rad/s, ~1.5 %). The damper it leaves at standstill is stiff but
-#: real (overdamped): BDF steps over it. Its limit: a stopped, loaded gearbox creeps
-#: through that damper, releasing the torque its static friction holds with the time
-#: constant ``C / (eps k)`` (C the friction's capacity, k the stiffness behind it:
-#: 0.65 s in the case study, 2.6 s on the small test hoist); a move's damage then
-#: depends on the width wherever the friction band is of the size of the load cycles
-#: and a dwell of that length follows (the small hoist: 6-9 %). An elastic contact
-#: (Dahl) model of the gear friction removes the creep but cost ~40 % more integrator
-#: steps and robustness in extreme moves; it was measured and not kept.
+#: real (overdamped): BDF steps over it. Through that damper alone a stopped, loaded
+#: gearbox would creep (time constant ``C / (eps k)``, C the friction's capacity, k the
+#: stiffness behind it: 0.65 s in the case study, 2.6 s on the small test hoist, whose
+#: damage then moved by 6-9 % with the width); :func:`gear_loss`'s stick term holds it.
+#: An elastic-contact (Dahl) gear friction would too, at ~40 % more integrator steps
+#: (measured); the stick term adds no state and cost ~11 % (the plant benchmark).
 SPEED_EPSILON_RAD_S = 1e-3
 #: Velocity scale of the smooth Coulomb guide friction [m/s] (same reasoning).
 VELOCITY_EPSILON_M_S = 1e-4

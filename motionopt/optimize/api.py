@@ -22,6 +22,7 @@ paper's comparison duration (:func:`reference_scales`).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -433,6 +434,7 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
         except _Failed as exc:
             failures.append(_Failed(f"{label}: {exc.what}", exc.sol))
             continue
+        res, label = _stretched_retry(problem, case, nlp, spec, res, label, initial)
         return _result(problem, case, nlp, spec, res, label, failures,
                        time.perf_counter() - t_start, t_build, initial)
     last = failures[-1].sol if failures else None
@@ -495,6 +497,46 @@ class _Loop:
     backoff: dict[str, float]
     rounds: int
     iterations: int
+
+
+#: A jerk or damage optimum shorter than this fraction of its time bound is solved
+#: again from itself stretched to the bound (:func:`_stretched_retry`).
+STRETCH_RETRY_FRACTION = 0.97
+
+
+def _stretched_retry(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec, res: _Loop,
+                     label: str, initial: dict[str, float]) -> tuple[_Loop, str]:
+    """For min jerk or min damage under a time bound: if the optimum ends well inside the
+    bound, solve again from it stretched to the bound and keep the better verified one.
+
+    Why: a longer move needs less of both (stretching a reference from T to T' scales its
+    jerk energy by (T/T')^5), so an optimum inside the bound is a local one the bound
+    did not reach. Measured (2026-12-24): min JE at T <= 5 s on the second test machine
+    from the modified-sinusoidal start ended at T = 4.12 s with JE 0.925 (a_max 5.8
+    m/s^2, j_max 102 m/s^3), where rounding-level changes of the start gave T = 5 s and
+    JE 0.109; a restart from the optimum itself returned it. The stretched move keeps
+    the shape and lowers every peak: jerk x (T/T')^3 on the same N intervals.
+    """
+    if spec.kind not in ("jerk", "damage") or spec.max_time_s is None or not res.ev.success:
+        return res, label
+    bound = min(spec.max_time_s, problem.optimize.max_duration_s)
+    duration = res.ev.move_duration_s
+    if duration >= STRETCH_RETRY_FRACTION * bound:
+        return res, label
+    k = duration / bound
+    stretched = FreeformParams(bound, tuple(j * k**3 for j in res.sol.params.jerk_m_s3))
+    try:
+        other = _backoff_loop(problem, case, nlp, spec, stretched, initial=initial)
+    except _Failed:
+        return res, label
+    key = "jerk_energy_normalized" if spec.kind == "jerk" else "damage_miner"
+    better = _verified(spec, other.ev) and (
+        not _verified(spec, res.ev) or getattr(other.ev, key) < getattr(res.ev, key))
+    if not better:
+        return dataclasses.replace(res, iterations=res.iterations + other.iterations), \
+            f"{label} (its optimum at T = {duration:.3f} s stretched to the bound: no better)"
+    return (dataclasses.replace(other, iterations=res.iterations + other.iterations),
+            f"{label}, then its optimum at T = {duration:.3f} s stretched to the bound")
 
 
 def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,

@@ -254,6 +254,29 @@ def test_second_machine_optimises_on_a_mesh_refined_at_the_ends(second_machine):
     assert warm.verified and "given start" in warm.status, warm.status
 
 
+def test_an_optimum_inside_its_time_bound_is_tried_again_stretched_to_the_bound(second_machine):
+    """Min JE under T <= 5 s handed an optimum that ends at 4.2 s (the one under
+    T <= 4.2 s): the retry solves from it stretched to the bound and returns the longer,
+    smoother move, verified; an optimum at its bound is returned as it is."""
+    short = optimize_move(second_machine, objective="jerk", max_time_s=4.2)
+    assert short.verified and short.verification.move_duration_s <= 4.2 * (1 + 1e-9)
+    nlp = api.move_nlp(second_machine)
+    loop = api._Loop(sol=short.solution, ev=short.verification, backoff={}, rounds=1,
+                     iterations=short.evaluations)
+    spec = objective_spec("jerk", max_time_s=5.0)
+    res, label = api._stretched_retry(second_machine, nlp.case, nlp, spec, loop, "start", {})
+    assert "stretched to the bound" in label and "no better" not in label
+    assert res.ev.move_duration_s >= api.STRETCH_RETRY_FRACTION * 5.0
+    assert res.ev.move_duration_s <= 5.0 * (1 + 1e-9)
+    assert api._verified(spec, res.ev)
+    assert res.ev.jerk_energy_normalized < short.verification.jerk_energy_normalized
+    assert res.iterations > loop.iterations
+    # At its bound (T <= 4.2 s for the same optimum): nothing to retry.
+    same, text = api._stretched_retry(second_machine, nlp.case, nlp,
+                                      objective_spec("jerk", max_time_s=4.2), loop, "start", {})
+    assert same is loop and text == "start"
+
+
 def test_second_machine_cli(capsys):
     code = main(["optimize", str(SECOND_MACHINE), "--objective", "weighted", "--json"])
     assert code == 0 and json.loads(capsys.readouterr().out)["verified"]

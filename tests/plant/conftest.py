@@ -13,7 +13,11 @@ from pathlib import Path
 
 import pytest
 
+from motionopt.plant.model import PlantModel
+from motionopt.plant.schedule import brake_release_windows, brake_sequence, move_windows_of
+from motionopt.plant.simulate import integrate_model
 from motionopt.problem import Problem, problem_from_dict, read_problem_data
+from motionopt.profiles.duty import DutyCycle, Dwell, Move
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBLEM_FILE = ROOT / "problems" / "vpr_gripper_arm.toml"
@@ -79,3 +83,21 @@ def machine(request):
     data = read_problem_data(MACHINE_FILES[request.param])
     return (problem_from_dict(data, str(MACHINE_FILES[request.param])),
             lambda changes: modified_problem(data, changes))
+
+
+def integrate_one_move(problem: Problem, law: str, pm: PlantModel, dwell_after_s: float):
+    """The problem's first move by ``law`` between a 0.5 s dwell and one of
+    ``dwell_after_s``, on ``pm``, from rest with the brake sequence of the problem:
+    ``(cycle, raw integration)``, asserted successful."""
+    move = problem.duty_cycle.moves[0]
+    cycle = DutyCycle(problem.duty_cycle.start_position_m,
+                      [Dwell(0.5), Move(law, move.displacement_m, move.duration_s),
+                       Dwell(dwell_after_s)])
+    releases = brake_release_windows(move_windows_of(cycle), problem.plant.brake)
+    sequence = brake_sequence(releases, problem.plant.brake)
+    x0 = pm.initial_state(problem.duty_cycle.start_position_m,
+                          float(sequence.drive.value([0.0])[0]))
+    raw = integrate_model(pm, cycle, x0, releases, problem.metrics.sample_time_s,
+                          sequence=sequence)
+    assert raw.success, raw.status
+    return cycle, raw

@@ -27,10 +27,10 @@ import pytest
 from motionopt.metrics.fatigue import evaluate_fatigue
 from motionopt.plant.drivetrain import PLANT_SMOOTHING, wire_stiffness
 from motionopt.plant.model import build_model
-from motionopt.plant.schedule import brake_release_windows, brake_sequence, move_windows_of
-from motionopt.plant.simulate import evaluate_outputs, integrate_model, space_vector_pairs
-from motionopt.profiles.duty import DutyCycle, Dwell, Move
+from motionopt.plant.simulate import evaluate_outputs, space_vector_pairs
 from motionopt.profiles.laws import LAW_NAMES
+
+from .conftest import integrate_one_move
 
 FACTORS = (0.5, 2.0)
 
@@ -54,16 +54,8 @@ def run(problem, law, factor, kind="reduced"):
     """One move of the problem's duty cycle and its ring-down, at scaled widths:
     (residual vibration energy at t = T [J], at T + 0.3 s [J], Miner damage [-])."""
     move = problem.duty_cycle.moves[0]
-    cycle = DutyCycle(problem.duty_cycle.start_position_m,
-                      [Dwell(0.5), Move(law, move.displacement_m, move.duration_s), Dwell(2.0)])
     pm = build_model(problem.plant, kind, scaled_smoothing(factor))
-    releases = brake_release_windows(move_windows_of(cycle), problem.plant.brake)
-    sequence = brake_sequence(releases, problem.plant.brake)
-    x0 = pm.initial_state(problem.duty_cycle.start_position_m,
-                          float(sequence.drive.value([0.0])[0]))
-    raw = integrate_model(pm, cycle, x0, releases, problem.metrics.sample_time_s,
-                          sequence=sequence)
-    assert raw.success, raw.status
+    cycle, raw = integrate_one_move(problem, law, pm, 2.0)
     assert kind == "reduced" or space_vector_pairs(pm)
     t = raw.t[raw.keep]
     s = evaluate_outputs(pm, cycle, t, raw.x[:, raw.keep], raw.brake[raw.keep],

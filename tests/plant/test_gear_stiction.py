@@ -19,9 +19,8 @@ from scipy.integrate import cumulative_trapezoid
 
 from motionopt.plant.drivetrain import PLANT_SMOOTHING, gear_loss, gear_loss_capacity
 from motionopt.plant.model import build_model
-from motionopt.plant.schedule import brake_release_windows, brake_sequence, move_windows_of
-from motionopt.plant.simulate import integrate_model
-from motionopt.profiles.duty import DutyCycle, Dwell, Move
+
+from .conftest import integrate_one_move
 
 EPS = PLANT_SMOOTHING.speed_rad_s
 
@@ -71,19 +70,9 @@ def gear_rotation_in_the_dwell(problem, stiction: bool) -> float:
     """How far the gearbox input turns in the last 1.5 s of a 4 s dwell after the
     problem's first move (reduced model), as the torque it would take the coupling
     through, in units of the gear friction's capacity [-]."""
-    move = problem.duty_cycle.moves[0]
-    cycle = DutyCycle(problem.duty_cycle.start_position_m,
-                      [Dwell(0.5), Move("modified_trapezoidal", move.displacement_m,
-                                        move.duration_s), Dwell(4.0)])
     smoothing = dataclasses.replace(PLANT_SMOOTHING, gear_stiction=stiction)
     pm = build_model(problem.plant, "reduced", smoothing)
-    releases = brake_release_windows(move_windows_of(cycle), problem.plant.brake)
-    sequence = brake_sequence(releases, problem.plant.brake)
-    x0 = pm.initial_state(problem.duty_cycle.start_position_m,
-                          float(sequence.drive.value([0.0])[0]))
-    raw = integrate_model(pm, cycle, x0, releases, problem.metrics.sample_time_s,
-                          sequence=sequence)
-    assert raw.success, raw.status
+    _, raw = integrate_one_move(problem, "modified_trapezoidal", pm, 4.0)
     t, x = raw.t[raw.keep], raw.x[:, raw.keep]
     angle = cumulative_trapezoid(x[pm.state_index("omega_g")], t, initial=0.0)
     a, b = int(np.searchsorted(t, t[-1] - 1.5)), t.size - 1

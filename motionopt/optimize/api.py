@@ -342,9 +342,11 @@ def optimize_move(
     # limits at once: min damage at T <= 5.88 s on the case study without the
     # feedforward ended with no feasible design where the start at the bound found one).
     t_start = 1.3 * case.reference_duration_s
-    starts = [start] if start is not None else [FamilyParams(t_start, 0.15, 0.15, 1.0, 0.0)]
-    if start is None and spec.max_time_s is not None and spec.max_time_s < t_start:
-        starts.append(FamilyParams(spec.max_time_s, 0.15, 0.15, 1.0, 0.0))
+    durations = [t_start]
+    if spec.max_time_s is not None and spec.max_time_s < t_start:
+        durations.append(spec.max_time_s)
+    starts = [start] if start is not None else [FamilyParams(t, 0.15, 0.15, 1.0, 0.0)
+                                                for t in durations]
     spent_evaluations, spent_s = 0, 0.0
     for k, first in enumerate(starts):
         t0 = time.perf_counter()

@@ -1,4 +1,15 @@
-"""Figures. matplotlib is imported here only, and lazily (Agg backend)."""
+"""Figures. matplotlib is imported here only, and lazily (Agg backend): this package is
+imported where a figure is drawn, and it imports matplotlib's extension modules at once,
+with SIGINT and SIGTERM held back until they are initialised.
+
+Why the hold: an interrupt raised while one of them initialises can leave the process to
+abort at its exit. matplotlib's ft2font binds its enums in its module init by calling
+Python's ``enum`` (where a signal handler can raise); cut there, its C++ static map keeps
+the last references to Python objects, and that map is destroyed after the interpreter
+has finalised: "Fatal Python error: PyThreadState_Get ... finalizing", exit 134 instead
+of 130 or 143 (seen once in CI; here 2 of ~250 runs signalled at random moments; reproduced
+every time by ``tests/robustness/test_interrupts.py``'s signal inside that binding).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +18,13 @@ from pathlib import Path
 from typing import Any
 
 from motionopt.fileio import atomic_write_bytes
+from motionopt.interrupts import deferred
+
+with deferred():
+    # ft2font, _backend_agg, _image and _path, and the font cache (an interrupted
+    # FT2Font constructor is a known double free: matplotlib issue 21364). The backend
+    # module is imported, not selected (the figures choose Agg themselves).
+    import matplotlib.backends.backend_agg  # noqa: F401
 
 __all__ = ["png_bytes", "write_png", "readable_log_axis"]
 

@@ -94,6 +94,50 @@ def test_simulate(signum, delay, old_simulation, small_problem, tools, tmp_path_
     assert not tools.leftover_temp_files(out.parent)
 
 
+#: Runs ``motionopt ARGS`` (the console entry) and sends the process a real SIGTERM at
+#: the moment matplotlib.ft2font, initialising, creates its first enum through Python's
+#: ``enum`` (touching ``argv[1]`` to show that the moment came).
+_SIGNAL_INSIDE_FT2FONT_INIT = """
+import enum, os, signal, sys
+from pathlib import Path
+
+original, fired = enum.EnumType.__call__, Path(sys.argv[1])
+
+def call(cls, *args, **kw):
+    if kw.get("module") == "matplotlib.ft2font":
+        enum.EnumType.__call__ = original
+        fired.touch()
+        os.kill(os.getpid(), signal.SIGTERM)
+    return original(cls, *args, **kw)
+
+enum.EnumType.__call__ = call
+from motionopt.cli import entry
+sys.argv = ["motionopt", *sys.argv[2:]]
+entry()
+"""
+
+
+def test_a_signal_while_matplotlib_initialises_is_an_interrupt(small_problem, tmp_path):
+    """A signal inside the initialisation of matplotlib's extension modules is one line
+    and exit 143 (:mod:`motionopt.plotting` holds it until they are initialised).
+
+    Without the hold, the interrupt cut ft2font's enum binding and the process aborted
+    at exit, after the "interrupted" line: "Fatal Python error: PyThreadState_Get ...
+    finalizing", exit -6 (once in CI, at a random moment of ``test_simulate``)."""
+    script, fired, out = tmp_path / "run.py", tmp_path / "fired", tmp_path / "sim"
+    script.write_text(_SIGNAL_INSIDE_FT2FONT_INIT, encoding="utf-8")
+    res = subprocess.run(
+        [sys.executable, str(script), str(fired), "simulate", str(small_problem),
+         "--profile", "modified_trapezoidal", "--model", "reduced", "--out", str(out)],
+        capture_output=True, text=True, timeout=300)
+    # If matplotlib stops creating ft2font's enums this way, this test no longer probes
+    # the moment it is about: it must fail, not pass.
+    assert fired.exists(), ("the signal was never sent: ft2font no longer creates its "
+                            f"enums through enum's functional API ({res.stderr[-500:]})")
+    assert _check_interrupted(res, signal.SIGTERM)
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("method", [
     # The black box: CasADi integrations in the loop. The collocation: the NLP's build,
     # IPOPT (stopped by its iteration callback) and the full-model verification.

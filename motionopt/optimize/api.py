@@ -102,9 +102,11 @@ class OptimumResult:
     spec_text : str
         The scalarised problem in one line.
     evaluations : int
-        IPOPT iterations over every round (collocation) or simulations (black box).
+        IPOPT iterations over every round and every start tried, failed ones included
+        (collocation), or simulations (black box).
     wall_time_s : float
-        This optimum's wall time [s], the one-time NLP build excluded.
+        This optimum's wall time [s], failed starts included, the one-time NLP build
+        excluded.
     unmet_bounds : tuple of str
         The requested bounds the exact metrics exceed.
     backoff : dict
@@ -405,9 +407,9 @@ def _unmet(spec: ObjectiveSpec, ev: DesignEvaluation) -> tuple[str, ...]:
 class _Failed(Exception):
     """One start of the collocation did not solve (internal)."""
 
-    def __init__(self, what: str, sol: Any) -> None:
+    def __init__(self, what: str, sol: Any, iterations: int = 0) -> None:
         super().__init__(what)
-        self.what, self.sol = what, sol
+        self.what, self.sol, self.iterations = what, sol, iterations
 
 
 def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
@@ -426,6 +428,9 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
     # 8 t, wire stiffness halved, 40 intervals; the second start cost 0.7-1.5 s a time
     # optimum and never shortened it.)
     initial = bound_backoff(spec, start, nlp)
+    # The starts that failed count in the optimum's iterations and wall time, as the
+    # black box's failed starts count in its evaluations and time.
+    spent_s = 0.0
     for label, first in _starts(problem, case, nlp, spec, start, retry_from):
         t_solver = time.perf_counter()
         nlp.prepare(warm=not isinstance(first, FreeformParams))
@@ -434,11 +439,14 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
         try:
             res = _backoff_loop(problem, case, nlp, spec, first, initial=initial)
         except _Failed as exc:
-            failures.append(_Failed(f"{label}: {exc.what}", exc.sol))
+            failures.append(_Failed(f"{label}: {exc.what}", exc.sol, exc.iterations))
+            spent_s += time.perf_counter() - t_start
             continue
         res, label = _stretched_retry(problem, case, nlp, spec, res, label, initial)
+        res = dataclasses.replace(res, iterations=res.iterations
+                                  + sum(f.iterations for f in failures))
         return _result(problem, case, nlp, spec, res, label, failures,
-                       time.perf_counter() - t_start, t_build, initial)
+                       spent_s + time.perf_counter() - t_start, t_build, initial)
     last = failures[-1].sol if failures else None
     which = ", ".join(last.binding) if last is not None and last.binding else \
         "no single limit"
@@ -529,8 +537,10 @@ def _stretched_retry(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec
     stretched = FreeformParams(bound, tuple(j * k**3 for j in res.sol.params.jerk_m_s3))
     try:
         other = _backoff_loop(problem, case, nlp, spec, stretched, initial=initial)
-    except _Failed:
-        return res, label
+    except _Failed as exc:
+        return (dataclasses.replace(res, iterations=res.iterations + exc.iterations),
+                f"{label} (its optimum at T = {duration:.3f} s stretched to the bound: "
+                f"not solved, {exc.what})")
     key = "jerk_energy_normalized" if spec.kind == "jerk" else "damage_miner"
     better = _verified(spec, other.ev) and (
         not _verified(spec, res.ev) or getattr(other.ev, key) < getattr(res.ev, key))
@@ -554,14 +564,14 @@ def _backoff_loop(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec,
         try:
             new = nlp.solve(spec, sol, backoff=backoff)
         except SimulationError as exc:  # the cold start's simulation failed
-            raise _Failed(f"start not simulated ({exc})", None) from None
+            raise _Failed(f"start not simulated ({exc})", None, iters) from None
         done_rounds += 1
         iters += max(new.iterations, 0)
         if not new.success:
             what = f"IPOPT {new.status}"
             if done_rounds > 1:
                 what += f" after backing off {_describe(backoff)}"
-            raise _Failed(what, new)
+            raise _Failed(what, new, iters)
         sol = new
         ev = evaluate_trajectory(problem, case, FreeformTrajectory(
             case.displacement_m, sol.params, x0=case.start_position_m), "full")

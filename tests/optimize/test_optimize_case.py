@@ -108,13 +108,16 @@ def move_case_of(p):
 
 
 def test_a_failed_solve_retries_and_says_so(problem, monkeypatch):
+    """The retry is said in the status, and the failed start's iterations and time count
+    in the optimum's (as a black box's failed start counts in its evaluations)."""
     real = MoveNLP.solve
-    calls = {"n": 0}
+    iterations, walls = [], []
 
     def first_fails(self, spec, start, *, backoff=None):
         sol = real(self, spec, start, backoff=backoff)
-        calls["n"] += 1
-        if calls["n"] == 1:
+        iterations.append(sol.iterations)
+        walls.append(sol.solve_time_s)
+        if len(iterations) == 1:
             return dataclasses.replace(sol, success=False, status="Restoration_Failed")
         return sol
 
@@ -122,6 +125,9 @@ def test_a_failed_solve_retries_and_says_so(problem, monkeypatch):
     res = optimize_move(problem, objective="jerk", max_time_s=6.0)
     assert res.verified and "after cold start" in res.status
     assert "Restoration_Failed" in res.status and "law guess" in res.status
+    assert len(iterations) >= 2 and iterations[0] > 0
+    assert res.evaluations == sum(iterations)
+    assert res.wall_time_s > sum(walls)
 
 
 def test_an_interrupt_is_not_a_failed_solve(problem, monkeypatch):

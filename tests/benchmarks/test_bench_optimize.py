@@ -58,6 +58,32 @@ def _end_refined(problem):
         nlp_friction_velocity_m_s=NARROW_WIDTHS * s.velocity_m_s))
 
 
+#: The start and stop windows of the jerk energy's breakdown (:func:`_je_by_phase`) [s].
+EDGE_S = 0.3
+
+
+def _je_by_phase(problem, case, res):
+    """The exact jerk energy of an optimum's move (normalised, as in its verification) in
+    ``[0, EDGE_S]``, in the middle and from ``T - EDGE_S`` to the end of the settle
+    window, from a new full-model simulation."""
+    from motionopt.metrics import jerk_energy
+    from motionopt.optimize.window import MoveWindow
+    from motionopt.plant.simulate import simulate
+
+    move = res.trajectory(case)
+    sim = simulate(problem, MoveWindow(move, case), model="full")
+    keep = sim.t >= -1e-9
+    t, m = sim.t[keep], problem.metrics
+    je = jerk_energy(sim.signals["velocity_m_s"][keep], m.sample_time_s,
+                     nominal_jerk=m.nominal_jerk_m_s3, duration_s=case.reference_duration_s,
+                     kind="velocity", length=m.differentiator_length)
+    total = je.jerk_energy_normalized
+    share = je.cumulative / je.cumulative[-1] * total
+    start = float(np.interp(EDGE_S, t, share))
+    stop = float(total - np.interp(move.duration_s - EDGE_S, t, share))
+    return {"total": total, "start": start, "middle": total - start - stop, "stop": stop}
+
+
 def _write():
     atomic_write_text(RESULTS, dumps_json(FIGURES) + "\n")
 
@@ -279,6 +305,9 @@ def test_collocation_against_the_black_box(feedforward):
         "rigid_bound_over_family_time": _ratio(bound, t_family),
         "time_optimum_over_rigid_bound": _ratio(t_colloc, bound),
         "family_time_over_rigid_bound": _ratio(t_family, bound),
+        # The duration the 0.75 target asks for, against the rigid bound: how close to a
+        # drivetrain without elasticity, lag or settling the move would have to come.
+        "time_target_over_rigid_bound": _ratio(0.75 * t_family if t_family else None, bound),
         "family_min_je_duration_s": t_fam,
         "min_je_ratio_je": _q("je", "jerk", "jerk_energy_normalized"),
         "min_je_ratio_miner": _q("je", "jerk", "damage_miner"),
@@ -323,7 +352,17 @@ def test_collocation_against_the_black_box(feedforward):
                                           je_r_err),
         "min_damage_at_family_duration": _row(d_r, getattr(d_r, "wall_time_s", None),
                                               d_r_err),
+        "min_je_nlp_over_exact": _ratio(getattr(je_r, "nlp_jerk_energy", None),
+                                        getattr(ve_r["je"], "jerk_energy_normalized", None)),
     }
+    quality["min_je_nlp_over_exact"] = _ratio(getattr(je_at, "nlp_jerk_energy", None),
+                                              getattr(ve["je"], "jerk_energy_normalized", None))
+    # Where the exact JE of the three min-JE moves comes from: the start and the stop
+    # (where the plant's friction sticks and slips) against the middle of the move.
+    quality["je_by_phase"] = {"edge_s": EDGE_S} | {
+        name: _je_by_phase(problem, case, res) for name, res in (
+            ("family", family["jerk"]), ("collocation", je_at), ("end_refined", je_r))
+        if res is not None and res.verification.success}
     _write()
 
     # The 15-point front against yesterday's (black box), both from a built NLP.

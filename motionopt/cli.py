@@ -184,6 +184,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with interrupts.deferred(raise_at_end=False):
             remove_temp_files()
             restore()
-            # The run is over: a signal it held (hold_to_exit) must not stop what the
-            # caller does next in this process (main() called from Python).
-            interrupts.reset()
+        # The run is over: a signal it held (hold_to_exit) must not stop what the caller
+        # does next in this process (main() called from Python). After the block: reset
+        # inside it was undone by the block's own end (the hold count left at -1).
+        interrupts.reset()

@@ -11,6 +11,7 @@ become a failed simulation and, in ``optimize``, a false "infeasible".
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -25,7 +26,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from motionopt import interrupts
-from motionopt.errors import Interrupted
+from motionopt.errors import Interrupted, SolverError
 
 ROOT = Path(__file__).resolve().parents[2]
 SIGNALS = st.sampled_from([signal.SIGINT, signal.SIGTERM])
@@ -313,6 +314,13 @@ def test_sigint_in_the_black_box_is_not_a_verdict(handlers, small_problem):
     from motionopt.problem import load_problem
 
     problem = load_problem(small_problem)
+    # Warm: everything the search imports lazily is imported before the signal is armed.
+    # A signal that cut an import (scipy.signal's, on a loaded machine) left that module
+    # half-initialised for every later test in this process: a NameError inside
+    # scipy.signal there, and in CI a collocation interrupt test that no longer raised.
+    with contextlib.suppress(SolverError):  # 7 simulations need not find a design
+        optimize_move(problem, objective="jerk", max_time_s=5.9, method="blackbox",
+                      model="reduced", max_evaluations=7)
     timer = _sigint_after(1.0)
     try:
         with pytest.raises(Interrupted):
@@ -397,3 +405,5 @@ def test_a_signal_after_the_run_is_complete_does_not_make_it_interrupted(tmp_pat
     assert "interrupted" not in capsys.readouterr().err
     assert interrupts.pending() is None  # nor does it stop what this process does next
     interrupts.raise_if_interrupted()
+    # Nor is a hold left over (it was -1 once: a later deferred() block held nothing).
+    assert interrupts._state["defer"] == 0 and interrupts._state["held"] is None

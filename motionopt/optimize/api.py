@@ -439,12 +439,11 @@ def _collocation(problem: Any, case: MoveCase, spec: ObjectiveSpec, start: Any,
         try:
             res = _backoff_loop(problem, case, nlp, spec, first, initial=initial)
         except _Failed as exc:
-            failures.append(_Failed(f"{label}: {exc.what}", exc.sol, exc.iterations))
+            spent = f", {exc.iterations} iterations" if exc.iterations else ""
+            failures.append(_Failed(f"{label}: {exc.what}{spent}", exc.sol, exc.iterations))
             spent_s += time.perf_counter() - t_start
             continue
         res, label = _stretched_retry(problem, case, nlp, spec, res, label, initial)
-        res = dataclasses.replace(res, iterations=res.iterations
-                                  + sum(f.iterations for f in failures))
         return _result(problem, case, nlp, spec, res, label, failures,
                        spent_s + time.perf_counter() - t_start, t_build, initial)
     last = failures[-1].sol if failures else None
@@ -740,7 +739,8 @@ def _result(problem: Any, case: MoveCase, nlp: Any, spec: ObjectiveSpec, res: _L
     return OptimumResult(
         success=True, status=status, verified=verified, params=sol.params, verification=ev,
         method="collocation", model="nlp", spec_text=spec.describe(),
-        evaluations=res.iterations, wall_time_s=wall, unmet_bounds=unmet,
+        evaluations=res.iterations + sum(f.iterations for f in failures),
+        wall_time_s=wall, unmet_bounds=unmet,
         backoff=dict(res.backoff), rounds=res.rounds, build_time_s=build,
         nlp_jerk_energy=sol.jerk_energy_normalized, nlp_damage=sol.damage_surrogate,
         solution=sol)

@@ -127,6 +127,7 @@ def test_a_failed_solve_retries_and_says_so(problem, monkeypatch):
     assert "Restoration_Failed" in res.status and "law guess" in res.status
     assert len(iterations) >= 2 and iterations[0] > 0
     assert res.evaluations == sum(iterations)
+    assert f"Restoration_Failed, {iterations[0]} iterations" in res.status
     assert res.wall_time_s > sum(walls)
 
 

@@ -186,12 +186,22 @@ def test_an_interrupt_stops_the_solve_and_reaches_the_caller(problem, case, dela
     nlp.prepare()
     start = fit_freeform(FamilyTrajectory(case.displacement_m, law_parameters(
         "modified_sinusoidal", 5.0, 0.125)), nlp.n_move)
-    timer = threading.Timer(delay_s, os.kill, (os.getpid(), signal.SIGINT))
+    sent = []
+
+    def send():
+        sent.append(time.perf_counter() - t0)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(delay_s, send)
     t0 = time.perf_counter()
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            nlp.solve(objective_spec("time"), start)
+            sol = nlp.solve(objective_spec("time"), start)
+            # Only reached when the interrupt did not come through: say how the solve ended.
+            pytest.fail(f"solve returned: {sol.status}, {sol.iterations} iterations, "
+                        f"{time.perf_counter() - t0:.3f} s; SIGINT sent at {sent} s; "
+                        f"handler {signal.getsignal(signal.SIGINT)}")
     finally:
         timer.cancel()
     assert time.perf_counter() - t0 < 20.0

@@ -177,10 +177,24 @@ def test_the_blas_that_mumps_loads_runs_on_one_thread(problem):
 def test_an_interrupt_stops_the_solve_and_reaches_the_caller(problem, case, delay_s):
     """CasADi swallows a KeyboardInterrupt raised in a function evaluation: the solver
     must stop on SIGINT and raise it, never return it as a verdict; during the start's
-    simulation (0.02 s: its CasADi calls would swallow it too) and during IPOPT."""
+    simulation (0.02 s: its CasADi calls would swallow it too) and during IPOPT.
+
+    Python's own SIGINT handler is installed for the test: a process started as a
+    background job of a shell script inherits SIGINT ignored, and the solve then rightly
+    leaves it ignored (measured: "Solve_Succeeded, 32 iterations" with the signal sent).
+    """
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signals are delivered to the main thread only")
     from motionopt.optimize.api import move_nlp
+
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _interrupt_the_solve(problem, case, delay_s, move_nlp)
+    finally:
+        signal.signal(signal.SIGINT, inherited)
+
+
+def _interrupt_the_solve(problem, case, delay_s, move_nlp):
 
     nlp = move_nlp(problem)
     nlp.prepare()

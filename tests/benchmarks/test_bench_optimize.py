@@ -66,17 +66,17 @@ def _je_by_phase(problem, case, res):
     """The exact jerk energy of an optimum's move (normalised, as in its verification) in
     ``[0, EDGE_S]``, in the middle and from ``T - EDGE_S`` to the end of the settle
     window, from a new full-model simulation."""
-    from motionopt.metrics import jerk_energy
+    from motionopt.metrics import evaluate_jerk_energy
     from motionopt.optimize.window import MoveWindow
     from motionopt.plant.simulate import simulate
 
     move = res.trajectory(case)
     sim = simulate(problem, MoveWindow(move, case), model="full")
     keep = sim.t >= -1e-9
-    t, m = sim.t[keep], problem.metrics
-    je = jerk_energy(sim.signals["velocity_m_s"][keep], m.sample_time_s,
-                     nominal_jerk=m.nominal_jerk_m_s3, duration_s=case.reference_duration_s,
-                     kind="velocity", length=m.differentiator_length)
+    t = sim.t[keep]
+    je = evaluate_jerk_energy(problem, sim.signals["velocity_m_s"][keep],
+                              problem.metrics.sample_time_s,
+                              duration_s=case.reference_duration_s)
     total = je.jerk_energy_normalized
     share = je.cumulative / je.cumulative[-1] * total
     start = float(np.interp(EDGE_S, t, share))

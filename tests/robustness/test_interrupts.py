@@ -316,8 +316,8 @@ def test_sigint_in_the_black_box_is_not_a_verdict(handlers, small_problem):
     problem = load_problem(small_problem)
     # Warm: everything the search imports lazily is imported before the signal is armed.
     # A signal that cut an import (scipy.signal's, on a loaded machine) left that module
-    # half-initialised for every later test in this process: a NameError inside
-    # scipy.signal there, and in CI a collocation interrupt test that no longer raised.
+    # half-initialised for every later test in this process (measured: a NameError
+    # inside scipy.signal in a later collocation test).
     with contextlib.suppress(SolverError):  # 7 simulations need not find a design
         optimize_move(problem, objective="jerk", max_time_s=5.9, method="blackbox",
                       model="reduced", max_evaluations=7)
